@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# The whole test suite, as the README's second quick-start command and .ci/run call it.
+# Installs the package with its test extras (and, when run as root with apt, the
+# Debian packages that the ROS and browser tests need), then runs pytest.
+# Extra arguments go to pytest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY="${PYTHON:-python3}"
+if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    bash scripts/install-system-deps.sh
+fi
+"$PY" -m pip install --quiet --disable-pip-version-check -e '.[test]'
+exec "$PY" -m pytest "$@"
