@@ -15,6 +15,8 @@ from ballcatch.cli.common import OneLineParser, UsageError
 
 COMMAND_MODULES: tuple[str, ...] = (
     "ballcatch.cli.robot",
+    "ballcatch.cli.throws",
+    "ballcatch.cli.simulate",
 )
 
 

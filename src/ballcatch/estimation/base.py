@@ -1,0 +1,85 @@
+"""The estimator interface and the prediction it produces.
+
+An estimator consumes timestamped ball measurements and predicts the ball's
+path. Everything is batched over N independent trials: measurements ``(N, 3)``
+(m, world), times ``(N,)`` (s), validity masks ``(N,)``. A single trial is N = 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class Prediction:
+    """A predicted ball path per trial, polynomial in tau = t - t_ref (s).
+
+    ``coef`` ``(N, 3, 3)``: ``coef[n, axis, k]`` multiplies tau**k for axis x, y, z
+    (m, m/s, m/s²). ``t_ref`` ``(N,)`` s. ``ok`` ``(N,)``: a prediction exists
+    (enough samples). ``cov`` ``(N, 3, 3, 3)``: per-axis covariance of the
+    coefficients, or None. Where ``ok`` is False the coefficients are zero.
+    """
+
+    coef: np.ndarray
+    t_ref: np.ndarray
+    ok: np.ndarray
+    cov: np.ndarray | None = None
+
+    def positions(self, t: np.ndarray) -> np.ndarray:
+        """Predicted ball centres (m, world) at absolute times ``t`` ``(N,)`` or ``(N, K)``.
+
+        Returns ``(N, 3)`` or ``(N, K, 3)``.
+        """
+        t = np.asarray(t, dtype=float)
+        tau = t - (self.t_ref if t.ndim == 1 else self.t_ref[:, None])
+        c = self.coef if t.ndim == 1 else self.coef[:, None]
+        tau = tau[..., None]
+        return c[..., 0] + tau * (c[..., 1] + tau * c[..., 2])
+
+    def velocities(self, t: np.ndarray) -> np.ndarray:
+        """Predicted ball velocities (m/s), shapes as :meth:`positions`."""
+        t = np.asarray(t, dtype=float)
+        tau = t - (self.t_ref if t.ndim == 1 else self.t_ref[:, None])
+        c = self.coef if t.ndim == 1 else self.coef[:, None]
+        return c[..., 1] + 2.0 * tau[..., None] * c[..., 2]
+
+    def position_std(self, t: np.ndarray) -> np.ndarray:
+        """Per-axis standard deviation (m) of the predicted position at ``t`` ``(N,)``: ``(N, 3)``.
+
+        Zero where no covariance is known.
+        """
+        if self.cov is None:
+            return np.zeros(self.coef.shape[:1] + (3,))
+        tau = np.asarray(t, dtype=float) - self.t_ref
+        basis = np.stack((np.ones_like(tau), tau, tau * tau), axis=-1)  # (N, 3)
+        var = np.einsum("nk,nakl,nl->na", basis, self.cov, basis)
+        return np.sqrt(np.clip(var, 0.0, None))
+
+
+class Estimator(Protocol):
+    """A batched, stateful ball-path estimator (one per study batch)."""
+
+    name: str
+
+    def reset(self, n: int) -> None:
+        """Forget everything; prepare for ``n`` trials."""
+
+    def update(self, t: np.ndarray, p: np.ndarray, valid: np.ndarray) -> None:
+        """Add measurements ``p`` ``(N, 3)`` taken at ``t`` ``(N,)`` where ``valid`` ``(N,)``.
+
+        Non-finite measurements are ignored and counted in ``n_rejected``.
+        """
+
+    def prediction(self) -> Prediction:
+        """The current predicted path of every trial."""
+
+    @property
+    def n_samples(self) -> np.ndarray:
+        """``(N,)`` samples used so far."""
+
+    @property
+    def n_rejected(self) -> np.ndarray:
+        """``(N,)`` non-finite samples ignored so far."""

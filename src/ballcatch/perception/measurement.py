@@ -1,0 +1,91 @@
+"""Simulated ball measurements (SPEC §5): frame rate, per-axis noise, latency, drops.
+
+The noise level is the per-axis standard deviation (m) of zero-mean Gaussian
+noise added to the true ball centre in the world frame. Random numbers come
+from :mod:`ballcatch.rng`, keyed by (trial seed, frame index), so the same seed
+gives the same measurements whether a trial runs alone or in a batch.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ballcatch import rng as crng
+
+#: The study's noise levels (m, per-axis standard deviation).
+NOISE_LEVELS = (0.0, 0.01, 0.025, 0.05, 0.1)
+#: The study's frame rates (Hz): Kinect and a stereo camera.
+FRAME_RATES = (30.0, 120.0)
+
+# Streams of the counter-based generator (each normal uses two).
+_STREAM_NOISE = (0, 2, 4)
+_STREAM_DROP = 6
+
+
+@dataclass(frozen=True)
+class PerceptionModel:
+    """How the simulated camera sees the ball.
+
+    ``rate``: frames per second (Hz). ``noise``: per-axis standard deviation (m).
+    ``latency``: delay (s) from a frame's capture to its delivery to the
+    estimator, rounded *up* to whole frames. ``drop_probability``: chance that a
+    frame yields no measurement.
+    """
+
+    rate: float = 30.0
+    noise: float = 0.0
+    latency: float = 0.0
+    drop_probability: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.rate) and 0 < self.rate <= 1000):
+            raise ValueError(f"frame rate must be in (0, 1000] Hz, got {self.rate!r}")
+        if not (math.isfinite(self.noise) and self.noise >= 0):
+            raise ValueError(f"noise must be a standard deviation >= 0 m, got {self.noise!r}")
+        if not (math.isfinite(self.latency) and self.latency >= 0):
+            raise ValueError(f"latency must be >= 0 s, got {self.latency!r}")
+        if not (0 <= self.drop_probability < 1):
+            raise ValueError(f"drop probability must be in [0, 1), got {self.drop_probability!r}")
+
+    @property
+    def latency_frames(self) -> int:
+        """Latency in whole frames (rounded up)."""
+        return int(math.ceil(self.latency * self.rate - 1e-9))
+
+
+def frame_steps(rate: float, t_end: float, step: float = 1e-3) -> np.ndarray:
+    """Physics-step indices ``(K,)`` of the camera frames in [0, t_end]: round(k / (rate step)).
+
+    Frame instants are quantised to the physics step (1 ms): at 30 Hz the frames
+    fall at 0, 33, 67, 100, ... ms.
+    """
+    k = np.arange(int(math.floor(t_end * rate + 1e-9)) + 1)
+    return np.round(k / (rate * step)).astype(np.int64)
+
+
+def measure(
+    truth: np.ndarray,
+    seed: np.ndarray,
+    frame: np.ndarray | int,
+    noise: np.ndarray | float,
+    drop_probability: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Noisy measurements of true ball centres.
+
+    ``truth`` ``(N, 3)`` m world; ``seed`` ``(N,)`` uint64 trial seeds; ``frame``
+    frame index (int or ``(N,)``); ``noise`` per-axis sigma (m), scalar or ``(N,)``.
+    Returns ``(measured (N, 3) m, valid (N,) bool)``; dropped frames are invalid
+    and carry the true position (never read).
+    """
+    truth = np.asarray(truth, dtype=float)
+    sigma = np.asarray(noise, dtype=float)
+    n = np.stack([crng.normal(seed, frame, s) for s in _STREAM_NOISE], axis=-1)
+    measured = truth + n * sigma[..., None]
+    if drop_probability > 0:
+        valid = crng.uniform(seed, frame, _STREAM_DROP) >= drop_probability
+    else:
+        valid = np.ones(truth.shape[:-1], dtype=bool)
+    return measured, valid

@@ -1,0 +1,72 @@
+"""The strategy interface: prediction + arm state -> target, each frame, batched.
+
+A strategy turns the estimator's :class:`~ballcatch.estimation.Prediction` and
+the arm's state into a :class:`Target` per trial: a point to move to and a
+:class:`Status`. Inside the loop there are no exceptions: statuses say why the
+arm holds.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from ballcatch.estimation.base import Prediction
+from ballcatch.robot.arm import ArmModel
+
+
+class Status(enum.IntEnum):
+    """Per-trial outcome of a strategy call."""
+
+    MOVE = 0  # move towards the target
+    NO_PREDICTION = 1  # not enough samples yet
+    UNREACHABLE = 2  # no catch point inside the workspace: hold still
+    WAITING = 3  # catch point exists, waiting for a stable prediction
+
+
+#: Timing modes of the predictive strategies (SPEC §7.3).
+TIMINGS = ("wait", "at-once")
+
+
+@dataclass(frozen=True, eq=False)
+class Target:
+    """Per-trial strategy output.
+
+    ``point`` ``(N, 3)`` m world: where to go (meaningful where ``status`` is MOVE).
+    ``status`` ``(N,)`` int8 of :class:`Status`. ``catch_point`` ``(N, 3)`` and
+    ``has_catch_point`` ``(N,)``: this frame's raw catch point, for logs.
+    ``catch_time`` ``(N,)`` s: when the ball is predicted there (0 where none).
+    """
+
+    point: np.ndarray
+    status: np.ndarray
+    catch_point: np.ndarray
+    has_catch_point: np.ndarray
+    catch_time: np.ndarray
+
+    @property
+    def move(self) -> np.ndarray:
+        return self.status == Status.MOVE
+
+
+@dataclass(frozen=True)
+class ArmState:
+    """What a strategy may know of the arm: joints ``q`` ``(N, 3)`` rad, end-effector ``ee`` ``(N, 3)`` m."""
+
+    q: np.ndarray
+    ee: np.ndarray
+
+
+class Strategy(Protocol):
+    """A batched, stateful catching strategy."""
+
+    name: str
+
+    def reset(self, n: int, arm: ArmModel, rate: float, ee0: np.ndarray) -> None:
+        """Prepare for ``n`` trials on ``arm`` at ``rate`` Hz, starting at ``ee0`` ``(N, 3)``."""
+
+    def target(self, prediction: Prediction, state: ArmState, t: float) -> Target:
+        """The target of every trial at time ``t`` (s)."""
