@@ -17,6 +17,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "ballcatch.cli.robot",
     "ballcatch.cli.throws",
     "ballcatch.cli.simulate",
+    "ballcatch.cli.plan",
 )
 
 
