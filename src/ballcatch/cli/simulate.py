@@ -19,6 +19,7 @@ from ballcatch.estimation import ESTIMATORS
 from ballcatch.perception import PerceptionModel
 from ballcatch.robot import ARMS, CYTON_3DOF, poses
 from ballcatch.sim import CAPTURE_RADIUS, CatchRule, SimConfig, simulate_trial
+from ballcatch.sim.motion import MOTIONS
 from ballcatch.strategies import STRATEGIES, STUDY_HEIGHT, TIMINGS
 from ballcatch.throws import single_throw, throw_to
 
@@ -53,6 +54,9 @@ def register(sub) -> None:
                    help=f"one of {', '.join(ESTIMATORS)} (default ls)")
     p.add_argument("--controller", type=choice_of(METHODS, "controller"), default="jinv",
                    help=f"inverse map: {', '.join(METHODS)} (default jinv)")
+    p.add_argument("--motion", type=choice_of(MOTIONS, "motion"), default="velocity",
+                   help="how the arm follows the target: velocity (the source's control, default), "
+                   "trapezoid, quintic or ruckig (joint planners at 1 ms)")
     p.add_argument("--capture-radius", type=positive_float, default=CAPTURE_RADIUS,
                    help=f"m (default {CAPTURE_RADIUS})")
     p.add_argument("--catch-rule", type=choice_of([r.value for r in CatchRule], "catch rule"),
@@ -88,6 +92,7 @@ def build(args):
                        perception=PerceptionModel(rate=args.rate, noise=args.noise,
                                                   latency=args.latency, drop_probability=args.drop),
                        controller=VelocityController(method=args.controller), arm=arm,
+                       motion=args.motion,
                        capture_radius=args.capture_radius, catch_rule=args.catch_rule)
     q0 = poses(CYTON_3DOF)[args.pose]
     return config, throw, q0
@@ -103,7 +108,7 @@ def run(args) -> int:
     out = rec.summary()
     out.update({
         "strategy": config.strategy, "timing": config.timing, "noise_m": args.noise,
-        "rate_hz": args.rate, "pose": args.pose, "limits": args.limits,
+        "rate_hz": args.rate, "pose": args.pose, "limits": args.limits, "motion": args.motion,
         "throw": {"p0_m": throw.p0[0], "v_m_s": throw.v[0], "v0_m_s": v0[0],
                   "theta_deg": np.degrees(theta[0]), "phi_deg": np.degrees(phi[0])},
         "capture_radius_m": config.capture_radius,

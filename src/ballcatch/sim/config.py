@@ -30,7 +30,9 @@ class SimConfig:
     """Everything shared by the trials of one batch.
 
     ``strategy`` and ``timing`` name a registered strategy; ``strategy_params``
-    are its keyword parameters (e.g. ``{"height": 0.1773}``). ``t_max`` (s) caps
+    are its keyword parameters (e.g. ``{"height": 0.1773}``). ``motion`` is how
+    the arm follows the target: ``velocity`` (the source's velocity control) or
+    a joint planner (``trapezoid``, ``quintic``, ``ruckig``; see :mod:`ballcatch.sim.motion`). ``t_max`` (s) caps
     a trial whose ball never reaches the floor.
     """
 
@@ -40,6 +42,7 @@ class SimConfig:
     estimator: str = "ls"
     perception: PerceptionModel = field(default_factory=PerceptionModel)
     controller: VelocityController = field(default_factory=VelocityController)
+    motion: str = "velocity"
     arm: ArmModel = CYTON_3DOF
     capture_radius: float = CAPTURE_RADIUS
     catch_rule: CatchRule = CatchRule.CONTINUOUS
@@ -53,6 +56,10 @@ class SimConfig:
         if not (np.isfinite(self.t_max) and self.t_max > 0):
             raise ValueError(f"t_max must be > 0 s, got {self.t_max!r}")
         object.__setattr__(self, "catch_rule", CatchRule(self.catch_rule))
+        from ballcatch.sim.motion import MOTIONS
+
+        if self.motion not in MOTIONS:
+            raise ValueError(f"unknown motion {self.motion!r}; valid: {', '.join(MOTIONS)}")
         if isinstance(self.strategy_params, dict):
             object.__setattr__(self, "strategy_params", tuple(sorted(self.strategy_params.items())))
 

@@ -28,8 +28,10 @@ from ballcatch.control.linalg3 import norm
 from ballcatch.control.velocity import ee_speed_bound
 from ballcatch.estimation import make_estimator
 from ballcatch.perception.measurement import measure
+from ballcatch.robot.ik import ik_select
 from ballcatch.robot.kinematics import forward
 from ballcatch.sim.config import CatchRule, SimConfig, TrialBatch
+from ballcatch.sim.motion import PlannerMotion
 from ballcatch.strategies import ArmState, Status, make_strategy
 from ballcatch.throws.projectile import position, time_at_height
 
@@ -60,6 +62,8 @@ class BatchResult:
     end_time: np.ndarray
     final_q: np.ndarray
     peak_joint_speed: np.ndarray
+    peak_joint_accel: np.ndarray
+    peak_joint_jerk: np.ndarray
     logs: dict | None = None
 
     def __len__(self) -> int:
@@ -68,7 +72,7 @@ class BatchResult:
     FIELDS = ("caught", "catch_time", "min_distance", "min_distance_time", "caught_continuous",
               "catch_time_continuous", "caught_frame", "catch_time_frame", "min_distance_frame",
               "min_distance_frame_time", "action_count", "frames", "rejected_measurements",
-              "end_time", "final_q", "peak_joint_speed")
+              "end_time", "final_q", "peak_joint_speed", "peak_joint_accel", "peak_joint_jerk")
 
 
 def end_times(batch: TrialBatch, config: SimConfig) -> np.ndarray:
@@ -122,6 +126,15 @@ def simulate_batch(
     hist_d = np.full((n_frames + 1, n), np.inf)
     hist_active = np.zeros((n_frames, n), dtype=bool)
     speed0 = norm(batch.v)
+    planner = None if cfg.motion == "velocity" else PlannerMotion(cfg.motion, arm,
+                                                                   batch.max_speed, dt)
+    hist_qd_bound = np.zeros((n_frames, n, 3))  # max |q̇| per joint within each interval
+    q_paths: list[np.ndarray] = []  # planner modes: joint positions at every 1 ms step
+    goal = q.copy()
+    has_goal = np.zeros(n, dtype=bool)
+    qd_plan, qdd_plan = np.zeros((n, 3)), np.zeros((n, 3))
+    qd_prev = np.zeros((n, 3))
+    peak_acc, peak_jerk = np.zeros(n), np.zeros(n)
 
     k_done = n_frames
     for k in range(n_frames):
@@ -150,11 +163,34 @@ def simulate_batch(
         pred = estimator.prediction()
         tgt = strategy.target(pred, ArmState(q=q, ee=ee), t)
         move = tgt.move & active
-        # Control: a limited joint velocity held until the next frame.
-        qd = cfg.controller.command(arm, q, tgt.point, move, control_dt, batch.max_speed)
-        hist_qd[k] = qd
-        actions += move & np.any(qd != 0.0, axis=1)
-        peak_qd = np.maximum(peak_qd, np.max(np.abs(qd) / batch.max_speed, axis=1))
+        span_steps = int(frame_step[k + 1] - step)
+        span = span_steps * dt
+        if planner is None:
+            # Control: a limited joint velocity held until the next frame.
+            qd = cfg.controller.command(arm, q, tgt.point, move, control_dt, batch.max_speed)
+            hist_qd[k] = qd
+            hist_qd_bound[k] = np.abs(qd)
+            actions += move & np.any(qd != 0.0, axis=1)
+            jump = np.max(np.abs(qd - qd_prev), axis=1) * active
+            peak_acc = np.maximum(peak_acc, jump / dt)
+            peak_jerk = np.maximum(peak_jerk, jump / (dt * dt))
+            qd_prev = np.where(active[:, None], qd, qd_prev)
+            q_next = np.clip(q + qd * span, arm.q_min, arm.q_max)
+        else:
+            # A joint planner towards the IK solution of the target, stepped at 1 ms.
+            q_goal, reach = ik_select(arm, tgt.point, q)
+            take = move & reach
+            goal = np.where(take[:, None], q_goal, goal)
+            has_goal |= take
+            path, qd_plan, qdd_plan = planner.run(q, qd_plan, qdd_plan, goal,
+                                                  active & has_goal, span_steps)
+            q_paths.append(path[:-1])
+            qd = (path[-1] - q) / span  # mean velocity over the interval, for logs
+            hist_qd[k] = qd
+            hist_qd_bound[k] = np.max(np.abs(np.diff(path, axis=0)), axis=0) / dt
+            actions += active & np.any(path[-1] != q, axis=1)
+            q_next = path[-1]
+        peak_qd = np.maximum(peak_qd, np.max(hist_qd_bound[k] / batch.max_speed, axis=1))
         if log:
             for key, val in (("t", np.full(n, t)), ("measured", meas), ("valid", valid),
                              ("q", q), ("qdot", qd), ("ee", ee), ("ball", ball),
@@ -162,17 +198,33 @@ def simulate_batch(
                              ("has_catch_point", tgt.has_catch_point), ("status", tgt.status),
                              ("coef", pred.coef), ("t_ref", pred.t_ref), ("pred_ok", pred.ok)):
                 logs[key].append(np.array(val))
-        # Advance the arm to the next frame (Euler with clamping).
-        span = (frame_step[k + 1] - step) * dt
-        q = np.where(active[:, None], np.clip(q + qd * span, arm.q_min, arm.q_max), q)
+        # Advance the arm to the next frame.
+        q = np.where(active[:, None], q_next, q)
         ee = forward(arm, q)
     # Distance at the frame after the last one (bounds the last interval).
     t_next = frame_step[k_done] * dt
     hist_d[k_done] = norm(position(batch.p0, batch.v, np.full(n, t_next), cfg.g) - ee)
 
-    monitor = _catch_monitor(cfg, batch, frame_step[: k_done + 1], end_step, speed0,
-                             hist_q[:k_done], hist_qd[:k_done], hist_d[: k_done + 1],
-                             hist_active[:k_done])
+    fs = frame_step[: k_done + 1]
+    if planner is None:
+        hq, hqd = hist_q[:k_done], hist_qd[:k_done]
+
+        def q_sub(kk, ii, m):
+            return np.clip(hq[kk, ii, None, :] + hqd[kk, ii, None, :] * (m[None, :, None] * dt),
+                           arm.q_min, arm.q_max)
+    else:
+        q_all = np.concatenate(q_paths + [q[None]], axis=0)  # (steps + 1, N, 3) from step 0
+        vel = np.diff(q_all, axis=0) / dt
+        acc = np.diff(vel, axis=0) / dt
+        peak_acc = np.max(np.abs(acc), axis=(0, 2)) if len(acc) else peak_acc
+        peak_jerk = np.max(np.abs(np.diff(acc, axis=0)), axis=(0, 2)) / dt if len(acc) > 1 \
+            else peak_jerk
+
+        def q_sub(kk, ii, m):
+            idx = np.minimum(fs[kk, None] + m[None, :], q_all.shape[0] - 1)
+            return q_all[idx, ii[:, None]]
+    monitor = _catch_monitor(cfg, batch, fs, end_step, speed0, q_sub,
+                             hist_qd_bound[:k_done], hist_d[: k_done + 1], hist_active[:k_done])
     min_d, min_t, caught_c, t_c, min_df, min_tf, caught_f, t_f = monitor
 
     rule = cfg.catch_rule
@@ -189,11 +241,12 @@ def simulate_batch(
         action_count=actions, frames=frames,
         rejected_measurements=estimator.n_rejected.copy(),
         end_time=t_end, final_q=q, peak_joint_speed=peak_qd,
+        peak_joint_accel=peak_acc, peak_joint_jerk=peak_jerk,
         logs=None if logs is None else {k: np.stack(v) for k, v in logs.items()},
     )
 
 
-def _catch_monitor(cfg, batch, frame_step, end_step, speed0, hist_q, hist_qd, hist_d, active):
+def _catch_monitor(cfg, batch, frame_step, end_step, speed0, q_sub, qd_bound, hist_d, active):
     """Closest approach and catch, at frame instants and over every 1 ms step.
 
     Frame instants come from the history. Between two frames the 1 ms steps are
@@ -218,7 +271,7 @@ def _catch_monitor(cfg, batch, frame_step, end_step, speed0, hist_q, hist_qd, hi
     t_f = np.where(caught_f, t_frame[first_f], 0.0)
 
     spans = np.diff(frame_step)  # (K,) steps per interval
-    u = (speed0[None, :] + cfg.g * t_frame[1:, None]) + ee_speed_bound(arm, hist_qd)
+    u = (speed0[None, :] + cfg.g * t_frame[1:, None]) + ee_speed_bound(arm, qd_bound)
     lb = 0.5 * (hist_d[:k_n] + hist_d[1:] - u * (spans * dt)[:, None])
     need = active & ((lb < min_df[None, :]) | (lb <= R)) & (spans[:, None] > 1)
     kk, ii = np.nonzero(need)
@@ -228,11 +281,9 @@ def _catch_monitor(cfg, batch, frame_step, end_step, speed0, hist_q, hist_qd, hi
         m = np.arange(1, int(spans.max()))  # interior steps
         steps = frame_step[kk, None] + m[None, :]  # (P, M)
         ok = (m[None, :] < spans[kk, None]) & (steps <= end_step[ii, None])
-        q_sub = np.clip(hist_q[kk, ii, None, :] + hist_qd[kk, ii, None, :] * (m[None, :, None] * dt),
-                        arm.q_min, arm.q_max)
         ts = steps * dt
         ball = position(batch.p0[ii, None, :], batch.v[ii, None, :], ts, cfg.g)
-        dist = np.where(ok, norm(ball - forward(arm, q_sub)), np.inf)
+        dist = np.where(ok, norm(ball - forward(arm, q_sub(kk, ii, m))), np.inf)
         j = np.argmin(dist, axis=1)
         pr = np.arange(kk.size)
         dmin, tmin = dist[pr, j], ts[pr, j]

@@ -33,6 +33,9 @@ class TrialRecord:
     rejected_measurements: int
     end_time: float
     final_q: tuple[float, float, float]
+    peak_joint_speed: float
+    peak_joint_accel: float
+    peak_joint_jerk: float
     seed: int
     logs: dict | None = field(default=None, compare=False, repr=False)
 
@@ -63,6 +66,9 @@ def record(result: BatchResult, i: int, seed: int) -> TrialRecord:
         rejected_measurements=int(result.rejected_measurements[i]),
         end_time=float(result.end_time[i]),
         final_q=tuple(float(x) for x in result.final_q[i]),
+        peak_joint_speed=float(result.peak_joint_speed[i]),
+        peak_joint_accel=float(result.peak_joint_accel[i]),
+        peak_joint_jerk=float(result.peak_joint_jerk[i]),
         seed=int(seed),
         logs=logs,
     )
