@@ -83,6 +83,19 @@ class VelocityController:
         return np.where(move[..., None], qd, 0.0)
 
 
+def joint_command(q: np.ndarray, q_goal: np.ndarray, move: np.ndarray, dt: float,
+                  max_speed: np.ndarray) -> np.ndarray:
+    """Joint-space velocity ``(N, 3)`` towards ``q_goal``: each joint at up to its own limit.
+
+    q̇_i = clip((q*_i - q_i)/dt, ±max_i): every joint arrives as early as its
+    speed allows (the time-optimal motion under box speed limits); zero where
+    not ``move``.
+    """
+    ms = np.asarray(max_speed)
+    qd = np.clip((q_goal - q) / dt, -ms, ms)
+    return np.where(move[..., None], qd, 0.0)
+
+
 def limit_speed(qdot: np.ndarray, max_speed: np.ndarray) -> np.ndarray:
     """Scale each joint-velocity vector ``(N, 3)`` by k = min(1, min_i max_i/|q̇_i|).
 
@@ -111,4 +124,5 @@ def ee_speed_bound(arm: ArmModel, qdot: np.ndarray) -> np.ndarray:
     return (a[..., 0] + a[..., 1]) * arm.reach + a[..., 2] * arm.L3
 
 
-__all__ = ["METHODS", "VelocityController", "ee_speed_bound", "integrate", "limit_speed", "norm"]
+__all__ = ["METHODS", "VelocityController", "ee_speed_bound", "integrate", "joint_command",
+           "limit_speed", "norm"]

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ballcatch.control.linalg3 import norm
-from ballcatch.control.velocity import ee_speed_bound
+from ballcatch.control.velocity import ee_speed_bound, joint_command
 from ballcatch.estimation import make_estimator
 from ballcatch.perception.measurement import measure
 from ballcatch.robot.ik import ik_select
@@ -111,7 +111,7 @@ def simulate_batch(
     strategy = make_strategy(cfg.strategy, cfg.timing, **dict(cfg.strategy_params))
     q = batch.q0.copy()
     ee = forward(arm, q)
-    strategy.reset(n, arm, rate, ee)
+    strategy.reset(n, arm, rate, ee, max_speed=batch.max_speed)
 
     actions = np.zeros(n, np.int64)
     frames = np.zeros(n, np.int64)
@@ -167,7 +167,10 @@ def simulate_batch(
         span = span_steps * dt
         if planner is None:
             # Control: a limited joint velocity held until the next frame.
-            qd = cfg.controller.command(arm, q, tgt.point, move, control_dt, batch.max_speed)
+            if tgt.q_goal is None:
+                qd = cfg.controller.command(arm, q, tgt.point, move, control_dt, batch.max_speed)
+            else:
+                qd = joint_command(q, tgt.q_goal, move, control_dt, batch.max_speed)
             hist_qd[k] = qd
             hist_qd_bound[k] = np.abs(qd)
             actions += move & np.any(qd != 0.0, axis=1)
@@ -178,7 +181,10 @@ def simulate_batch(
             q_next = np.clip(q + qd * span, arm.q_min, arm.q_max)
         else:
             # A joint planner towards the IK solution of the target, stepped at 1 ms.
-            q_goal, reach = ik_select(arm, tgt.point, q)
+            if tgt.q_goal is None:
+                q_goal, reach = ik_select(arm, tgt.point, q)
+            else:
+                q_goal, reach = tgt.q_goal, np.ones(n, dtype=bool)
             take = move & reach
             goal = np.where(take[:, None], q_goal, goal)
             has_goal |= take

@@ -3,12 +3,14 @@
 from collections.abc import Callable
 
 from ballcatch.strategies.base import TIMINGS, ArmState, Status, Strategy, Target
+from ballcatch.strategies.interception import TimeAware
 from ballcatch.strategies.predictive import STUDY_HEIGHT, ClosestPoint, FixedHeight
 
 #: Strategy factories by name; each takes ``timing`` and keyword parameters.
 STRATEGIES: dict[str, Callable[..., Strategy]] = {
     "fixed-height": FixedHeight,
     "closest-point": ClosestPoint,
+    "time-aware": TimeAware,
 }
 
 
@@ -22,4 +24,4 @@ def make_strategy(name: str, timing: str = "at-once", **params) -> Strategy:
 
 
 __all__ = ["STRATEGIES", "STUDY_HEIGHT", "TIMINGS", "ArmState", "ClosestPoint", "FixedHeight",
-           "Status", "Strategy", "Target", "make_strategy"]
+           "Status", "Strategy", "Target", "TimeAware", "make_strategy"]

@@ -39,6 +39,10 @@ class Target:
     ``status`` ``(N,)`` int8 of :class:`Status`. ``catch_point`` ``(N, 3)`` and
     ``has_catch_point`` ``(N,)``: this frame's raw catch point, for logs.
     ``catch_time`` ``(N,)`` s: when the ball is predicted there (0 where none).
+    ``q_goal`` ``(N, 3)`` rad or None: a joint configuration for the point, chosen
+    by the strategy; when given, the velocity controller drives each joint
+    straight to it at up to its own speed limit (joint-space, time-optimal)
+    instead of the Cartesian J^-1 law.
     """
 
     point: np.ndarray
@@ -46,6 +50,7 @@ class Target:
     catch_point: np.ndarray
     has_catch_point: np.ndarray
     catch_time: np.ndarray
+    q_goal: np.ndarray | None = None
 
     @property
     def move(self) -> np.ndarray:
@@ -65,8 +70,12 @@ class Strategy(Protocol):
 
     name: str
 
-    def reset(self, n: int, arm: ArmModel, rate: float, ee0: np.ndarray) -> None:
-        """Prepare for ``n`` trials on ``arm`` at ``rate`` Hz, starting at ``ee0`` ``(N, 3)``."""
+    def reset(self, n: int, arm: ArmModel, rate: float, ee0: np.ndarray, *,
+              max_speed: np.ndarray | None = None) -> None:
+        """Prepare for ``n`` trials on ``arm`` at ``rate`` Hz, starting at ``ee0`` ``(N, 3)``.
+
+        ``max_speed`` ``(N, 3)`` rad/s: each trial's joint speed limits (default the arm's).
+        """
 
     def target(self, prediction: Prediction, state: ArmState, t: float) -> Target:
         """The target of every trial at time ``t`` (s)."""

@@ -44,8 +44,10 @@ class _Predictive:
         self.stable_window = stable_window
         self.name = f"{self.kind}/{timing}"
 
-    def reset(self, n: int, arm: ArmModel, rate: float, ee0: np.ndarray) -> None:
+    def reset(self, n: int, arm: ArmModel, rate: float, ee0: np.ndarray, *,
+              max_speed: np.ndarray | None = None) -> None:
         self.arm = arm
+        self.max_speed = np.broadcast_to(arm.max_speed if max_speed is None else max_speed, (n, 3))
         window = self.stable_window or default_window(rate)
         self._stability = StabilityTracker(n, window, self.stable_threshold)
         self._latched = np.zeros(n, dtype=bool)
@@ -123,6 +125,40 @@ class FixedHeight(_Predictive):
         return np.where(ok[:, None], p, 0.0), ok, np.where(ok, tau + prediction.t_ref, 0.0)
 
 
+def path_samples(prediction: Prediction, arm: ArmModel, t: float, u: np.ndarray):
+    """Samples of the predicted path where a catch is possible at all.
+
+    The search window is the future part of the time interval in which the
+    predicted ball is inside the slab |y| <= L2 + L3 (it contains the workspace
+    sphere; or the next :data:`HORIZON` s if the ball does not move in y),
+    sampled at fractions ``u`` ``(K,)`` of it. Returns ``ok (N,)`` (a window
+    exists), ``sel (S,)`` the indices of those trials, ``tau (S, K)`` s since
+    ``t_ref``, the components ``(px, py, pz)`` each ``(S, K)`` m, and ``valid
+    (S, K)``: inside the workspace sphere and above the floor.
+    """
+    c = prediction.coef
+    R = arm.reach
+    tau_now = t - prediction.t_ref
+    cy0, cy1 = c[:, 1, 0], c[:, 1, 1]
+    moving = np.abs(cy1) > 1e-6
+    inv = 1.0 / np.where(moving, cy1, 1.0)
+    ta, tb = (-R - cy0) * inv, (R - cy0) * inv
+    lo = np.where(moving, np.minimum(ta, tb), tau_now)
+    hi = np.where(moving, np.maximum(ta, tb), tau_now + HORIZON)
+    lo = np.maximum(lo, tau_now)
+    ok = prediction.ok & (hi > lo)
+    sel = np.nonzero(ok)[0]  # search only where a window exists
+    c, lo, hi = c[sel], lo[sel], hi[sel]
+    tau = lo[:, None] + (hi - lo)[:, None] * u  # (S, K)
+    # Component-wise (S, K) arrays: far fewer temporaries than (S, K, 3).
+    px = c[:, 0, 0, None] + tau * c[:, 0, 1, None]
+    py = c[:, 1, 0, None] + tau * c[:, 1, 1, None]
+    pz = c[:, 2, 0, None] + tau * (c[:, 2, 1, None] + tau * c[:, 2, 2, None])
+    dz = pz - arm.L1
+    valid = (px * px + py * py + dz * dz <= R * R) & (pz >= 0.0)
+    return ok, sel, tau, (px, py, pz), valid
+
+
 class ClosestPoint(_Predictive):
     """Catch at the predicted point inside the workspace nearest to the end-effector.
 
@@ -141,28 +177,9 @@ class ClosestPoint(_Predictive):
         self._u = np.linspace(0.0, 1.0, samples)
 
     def _catch_point(self, prediction: Prediction, state: ArmState, t: float):
-        c = prediction.coef
-        R = self.arm.reach
-        tau_now = t - prediction.t_ref
-        cy0, cy1 = c[:, 1, 0], c[:, 1, 1]
-        moving = np.abs(cy1) > 1e-6
-        inv = 1.0 / np.where(moving, cy1, 1.0)
-        ta, tb = (-R - cy0) * inv, (R - cy0) * inv
-        lo = np.where(moving, np.minimum(ta, tb), tau_now)
-        hi = np.where(moving, np.maximum(ta, tb), tau_now + HORIZON)
-        lo = np.maximum(lo, tau_now)
-        ok = prediction.ok & (hi > lo)
+        ok, sel, tau, (px, py, pz), valid = path_samples(prediction, self.arm, t, self._u)
         n = ok.size
         point, when = np.zeros((n, 3)), np.zeros(n)
-        sel = np.nonzero(ok)[0]  # search only where a window exists
-        c, lo, hi = c[sel], lo[sel], hi[sel]
-        tau = lo[:, None] + (hi - lo)[:, None] * self._u  # (S, K)
-        # Component-wise (S, K) arrays: far fewer temporaries than (S, K, 3).
-        px = c[:, 0, 0, None] + tau * c[:, 0, 1, None]
-        py = c[:, 1, 0, None] + tau * c[:, 1, 1, None]
-        pz = c[:, 2, 0, None] + tau * (c[:, 2, 1, None] + tau * c[:, 2, 2, None])
-        dz = pz - self.arm.L1
-        valid = (px * px + py * py + dz * dz <= R * R) & (pz >= 0.0)
         ex, ey, ez = (state.ee[sel, i, None] for i in range(3))
         dist2 = np.where(valid, (px - ex) ** 2 + (py - ey) ** 2 + (pz - ez) ** 2, np.inf)
         k = np.argmin(dist2, axis=1)
