@@ -18,6 +18,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "ballcatch.cli.throws",
     "ballcatch.cli.simulate",
     "ballcatch.cli.plan",
+    "ballcatch.cli.prospective",
 )
 
 

@@ -10,6 +10,7 @@ import numpy as np
 from ballcatch.control.velocity import VelocityController
 from ballcatch.perception.measurement import PerceptionModel
 from ballcatch.robot.arm import CYTON_3DOF, ArmModel
+from ballcatch.throws.drag import DragModel, drag_model
 from ballcatch.throws.projectile import G
 
 #: Physics step (s) of the catch monitor.
@@ -32,7 +33,10 @@ class SimConfig:
     ``strategy`` and ``timing`` name a registered strategy; ``strategy_params``
     are its keyword parameters (e.g. ``{"height": 0.1773}``). ``motion`` is how
     the arm follows the target: ``velocity`` (the source's velocity control) or
-    a joint planner (``trapezoid``, ``quintic``, ``ruckig``; see :mod:`ballcatch.sim.motion`). ``t_max`` (s) caps
+    a joint planner (``trapezoid``, ``quintic``, ``ruckig``; see :mod:`ballcatch.sim.motion`).
+    ``drag``: None for the drag-free parabola (the reference model), or a ball
+    with quadratic air drag (a :class:`~ballcatch.throws.drag.DragModel` or a
+    preset name, ``"tennis"`` / ``"foam"``). ``t_max`` (s) caps
     a trial whose ball never reaches the floor.
     """
 
@@ -43,6 +47,7 @@ class SimConfig:
     perception: PerceptionModel = field(default_factory=PerceptionModel)
     controller: VelocityController = field(default_factory=VelocityController)
     motion: str = "velocity"
+    drag: DragModel | None = None
     arm: ArmModel = CYTON_3DOF
     capture_radius: float = CAPTURE_RADIUS
     catch_rule: CatchRule = CatchRule.CONTINUOUS
@@ -58,6 +63,8 @@ class SimConfig:
         object.__setattr__(self, "catch_rule", CatchRule(self.catch_rule))
         from ballcatch.sim.motion import MOTIONS
 
+        if self.drag is not None:
+            object.__setattr__(self, "drag", drag_model(self.drag))
         if self.motion not in MOTIONS:
             raise ValueError(f"unknown motion {self.motion!r}; valid: {', '.join(MOTIONS)}")
         if isinstance(self.strategy_params, dict):

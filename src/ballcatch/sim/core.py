@@ -33,6 +33,7 @@ from ballcatch.robot.kinematics import forward
 from ballcatch.sim.config import CatchRule, SimConfig, TrialBatch
 from ballcatch.sim.motion import PlannerMotion
 from ballcatch.strategies import ArmState, Status, make_strategy
+from ballcatch.throws.drag import drag_time_at_height, drag_trajectory
 from ballcatch.throws.projectile import position, time_at_height
 
 
@@ -77,8 +78,41 @@ class BatchResult:
 
 def end_times(batch: TrialBatch, config: SimConfig) -> np.ndarray:
     """``(N,)`` s: when each ball centre reaches the floor (capped at ``t_max``)."""
-    t, ok = time_at_height(batch.p0, batch.v, 0.0, config.g)
+    if config.drag is None:
+        t, ok = time_at_height(batch.p0, batch.v, 0.0, config.g)
+    else:
+        t, _, ok = drag_time_at_height(batch.p0, batch.v, 0.0, config.drag, t_max=config.t_max,
+                                       g=config.g)
     return np.where(ok, np.minimum(t, config.t_max), config.t_max)
+
+
+class BallTruth:
+    """The true ball centre of every trial at physics steps (m, world).
+
+    Drag-free: the closed-form parabola. With drag: an RK4 table at every 1 ms
+    step up to ``last_step`` (memory 24 N bytes per step).
+    """
+
+    def __init__(self, batch: TrialBatch, config: SimConfig, last_step: int):
+        self.batch, self.dt, self.g = batch, config.physics_step, config.g
+        self.table = None
+        if config.drag is not None:
+            steps = np.arange(last_step + 2) * self.dt
+            self.table, _ = drag_trajectory(batch.p0, batch.v, steps, config.drag, g=config.g)
+
+    def at_step(self, step: int) -> np.ndarray:
+        """All trials at one step: ``(N, 3)``."""
+        if self.table is None:
+            n = len(self.batch)
+            return position(self.batch.p0, self.batch.v, np.full(n, step * self.dt), self.g)
+        return self.table[min(step, self.table.shape[0] - 1)]
+
+    def at(self, steps: np.ndarray, ii: np.ndarray) -> np.ndarray:
+        """Trials ``ii`` ``(P,)`` at steps ``(P, M)``: ``(P, M, 3)``."""
+        if self.table is None:
+            return position(self.batch.p0[ii, None, :], self.batch.v[ii, None, :],
+                            steps * self.dt, self.g)
+        return self.table[np.minimum(steps, self.table.shape[0] - 1), ii[:, None]]
 
 
 def simulate_batch(
@@ -105,6 +139,7 @@ def simulate_batch(
     n_frames = int(np.floor(last_step * dt * rate + 1e-9)) + 1
     frame_step = np.round(np.arange(n_frames + 1) / (rate * dt)).astype(np.int64)
     control_dt = 1.0 / rate
+    truth = BallTruth(batch, cfg, int(frame_step[-1]))
 
     estimator = make_estimator(cfg.estimator)
     estimator.reset(n)
@@ -144,7 +179,7 @@ def simulate_batch(
             k_done = k
             break
         t = step * dt
-        ball = position(batch.p0, batch.v, np.full(n, t), cfg.g)
+        ball = truth.at_step(step)
         hist_d[k] = norm(ball - ee)
         hist_active[k] = active
         hist_q[k] = q
@@ -208,8 +243,7 @@ def simulate_batch(
         q = np.where(active[:, None], q_next, q)
         ee = forward(arm, q)
     # Distance at the frame after the last one (bounds the last interval).
-    t_next = frame_step[k_done] * dt
-    hist_d[k_done] = norm(position(batch.p0, batch.v, np.full(n, t_next), cfg.g) - ee)
+    hist_d[k_done] = norm(truth.at_step(int(frame_step[k_done])) - ee)
 
     fs = frame_step[: k_done + 1]
     if planner is None:
@@ -229,7 +263,7 @@ def simulate_batch(
         def q_sub(kk, ii, m):
             idx = np.minimum(fs[kk, None] + m[None, :], q_all.shape[0] - 1)
             return q_all[idx, ii[:, None]]
-    monitor = _catch_monitor(cfg, batch, fs, end_step, speed0, q_sub,
+    monitor = _catch_monitor(cfg, truth, fs, end_step, speed0, q_sub,
                              hist_qd_bound[:k_done], hist_d[: k_done + 1], hist_active[:k_done])
     min_d, min_t, caught_c, t_c, min_df, min_tf, caught_f, t_f = monitor
 
@@ -252,7 +286,7 @@ def simulate_batch(
     )
 
 
-def _catch_monitor(cfg, batch, frame_step, end_step, speed0, q_sub, qd_bound, hist_d, active):
+def _catch_monitor(cfg, truth, frame_step, end_step, speed0, q_sub, qd_bound, hist_d, active):
     """Closest approach and catch, at frame instants and over every 1 ms step.
 
     Frame instants come from the history. Between two frames the 1 ms steps are
@@ -288,7 +322,7 @@ def _catch_monitor(cfg, batch, frame_step, end_step, speed0, q_sub, qd_bound, hi
         steps = frame_step[kk, None] + m[None, :]  # (P, M)
         ok = (m[None, :] < spans[kk, None]) & (steps <= end_step[ii, None])
         ts = steps * dt
-        ball = position(batch.p0[ii, None, :], batch.v[ii, None, :], ts, cfg.g)
+        ball = truth.at(steps, ii)
         dist = np.where(ok, norm(ball - forward(arm, q_sub(kk, ii, m))), np.inf)
         j = np.argmin(dist, axis=1)
         pr = np.arange(kk.size)
