@@ -3,6 +3,11 @@
 # Idempotent: installs only what is missing; `apt-get update` runs once when needed.
 set -euo pipefail
 PKGS=(
+    # ROS 1 from Debian + RViz under Xvfb (tests/ros, scripts/setup-ros.sh)
+    ros-core python3-rospy python3-rosbag python3-std-msgs python3-sensor-msgs
+    python3-geometry-msgs python3-visualization-msgs python3-tf2-ros
+    ros-robot-state-publisher rviz xvfb imagemagick libgl1-mesa-dri
+    chromium chromium-driver  # headless browser for tests/perception (HSV tuning page)
 )
 missing=()
 for p in "${PKGS[@]}"; do

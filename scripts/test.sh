@@ -9,5 +9,6 @@ PY="${PYTHON:-python3}"
 if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
     bash scripts/install-system-deps.sh
 fi
+PYTHON="$PY" bash scripts/setup-ros.sh --pth-only  # Debian's rospy for this interpreter
 "$PY" -m pip install --quiet --disable-pip-version-check -e '.[test]'
 exec "$PY" -m pytest "$@"

@@ -35,7 +35,9 @@ def _mixed_batch(n=315, seed0=0):
 CONFIGS = [SimConfig(strategy=s, timing=t, perception=PerceptionModel(rate=r),
                      strategy_params={"height": 0.1773} if s == "fixed-height" else {})
            for s, t, r in itertools.product(("fixed-height", "closest-point"), ("wait", "at-once"),
-                                            (30.0, 120.0))]
+                                            (30.0, 120.0))] + [
+    SimConfig(strategy=s, perception=PerceptionModel(rate=r))
+    for s, r in itertools.product(("time-aware", "prospective", "hybrid"), (30.0, 120.0))]
 
 
 def test_same_seed_same_trial_and_noise_matters():

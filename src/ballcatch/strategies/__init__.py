@@ -5,12 +5,26 @@ from collections.abc import Callable
 from ballcatch.strategies.base import TIMINGS, ArmState, Status, Strategy, Target
 from ballcatch.strategies.interception import TimeAware
 from ballcatch.strategies.predictive import STUDY_HEIGHT, ClosestPoint, FixedHeight
+from ballcatch.strategies.prospective import (
+    FreePointResult,
+    FreePointSeries,
+    ProspectiveCommand,
+    ProspectiveLaw,
+    TtcStatus,
+    prospective_command,
+    simulate_free_point,
+    ttc1,
+    ttc2,
+)
+from ballcatch.strategies.prospective_arm import Hybrid, ProspectiveArm
 
 #: Strategy factories by name; each takes ``timing`` and keyword parameters.
 STRATEGIES: dict[str, Callable[..., Strategy]] = {
     "fixed-height": FixedHeight,
     "closest-point": ClosestPoint,
     "time-aware": TimeAware,
+    "prospective": ProspectiveArm,
+    "hybrid": Hybrid,
 }
 
 
@@ -24,4 +38,6 @@ def make_strategy(name: str, timing: str = "at-once", **params) -> Strategy:
 
 
 __all__ = ["STRATEGIES", "STUDY_HEIGHT", "TIMINGS", "ArmState", "ClosestPoint", "FixedHeight",
-           "Status", "Strategy", "Target", "TimeAware", "make_strategy"]
+           "FreePointResult", "FreePointSeries", "Hybrid", "ProspectiveArm", "ProspectiveCommand",
+           "ProspectiveLaw", "Status", "Strategy", "Target", "TimeAware", "TtcStatus",
+           "make_strategy", "prospective_command", "simulate_free_point", "ttc1", "ttc2"]
