@@ -19,6 +19,9 @@ COMMAND_MODULES: tuple[str, ...] = (
     "ballcatch.cli.simulate",
     "ballcatch.cli.plan",
     "ballcatch.cli.prospective",
+    "ballcatch.cli.detect",
+    "ballcatch.cli.calibrate",
+    "ballcatch.cli.hsv_tune",
 )
 
 
