@@ -57,6 +57,9 @@ def register(sub) -> None:
     p.add_argument("--motion", type=choice_of(MOTIONS, "motion"), default="velocity",
                    help="how the arm follows the target: velocity (the source's control, default), "
                    "trapezoid, quintic or ruckig (joint planners at 1 ms)")
+    p.add_argument("--camera", type=choice_of(("color", "cloud", "fused"), "detector"), default=None,
+                   help="camera in the loop: render each frame with the synthetic Kinect and "
+                   "measure the ball with this detector instead of the noise model")
     p.add_argument("--capture-radius", type=positive_float, default=CAPTURE_RADIUS,
                    help=f"m (default {CAPTURE_RADIUS})")
     p.add_argument("--catch-rule", type=choice_of([r.value for r in CatchRule], "catch rule"),
@@ -102,8 +105,16 @@ def run(args) -> int:
     if args.plot:
         writable_output(args.plot)
     config, throw, q0 = build(args)
+    measurements = None
+    if args.camera is not None:
+        from ballcatch.perception.camera_loop import CameraInTheLoop, camera_measurements
+        from ballcatch.perception.detectors import make_detector
+        from ballcatch.perception.synthetic import SyntheticKinect
+
+        loop = CameraInTheLoop(SyntheticKinect(), make_detector(args.camera))
+        measurements = camera_measurements(loop, np.array([args.seed], np.uint64))
     rec = simulate_trial(config, throw.p0[0], throw.v[0], q0=q0, noise=args.noise,
-                         seed=args.seed, log=True)
+                         seed=args.seed, log=True, measurements=measurements)
     v0, theta, phi = throw.angles()
     out = rec.summary()
     out.update({
@@ -112,6 +123,7 @@ def run(args) -> int:
         "throw": {"p0_m": throw.p0[0], "v_m_s": throw.v[0], "v0_m_s": v0[0],
                   "theta_deg": np.degrees(theta[0]), "phi_deg": np.degrees(phi[0])},
         "capture_radius_m": config.capture_radius,
+        "perception": "noise model" if args.camera is None else f"camera ({args.camera} detector)",
     })
     if args.plot:
         from ballcatch.sim.plot import plot_trial

@@ -74,3 +74,28 @@ class CameraInTheLoop:
                 points[i] = p
                 valid[i] = True
         return points, valid
+
+
+def camera_measurements(loop: CameraInTheLoop, seeds: np.ndarray):
+    """A measurement source for :func:`ballcatch.sim.simulate_batch` (``measurements=``).
+
+    Each frame of each trial is rendered by ``loop``'s synthetic Kinect and
+    passed through its detector; the measured world point replaces the noise
+    model, and a frame without a detection is a dropped frame. The renderer's
+    randomness for trial ``i`` frame ``k`` comes from
+    ``np.random.default_rng([seeds[i], k])``, so a trial gives the same frames
+    alone or in a batch. Returns ``f(k, t, truth (N, 3)) -> (points (N, 3), valid (N,))``.
+    """
+    seeds = np.asarray(seeds, dtype=np.uint64)
+
+    def measure_frame(k: int, t: float, truth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        points = np.zeros_like(truth)
+        valid = np.zeros(truth.shape[0], dtype=bool)
+        for i in range(truth.shape[0]):
+            rng = np.random.default_rng([int(seeds[i]), int(k)])
+            obs = loop.observe(truth[i], rng, time=t)
+            if obs.point_world is not None:
+                points[i], valid[i] = obs.point_world, True
+        return points, valid
+
+    return measure_frame

@@ -84,15 +84,17 @@ def simulate_trial(
     noise: float = 0.0,
     seed: int = 0,
     log: bool = True,
+    measurements=None,
 ) -> TrialRecord:
     """Simulate one throw (release ``p0`` (3,) m, velocity ``v`` (3,) m/s) from pose ``q0`` (3,) rad.
 
     ``max_speed`` defaults to the config's arm limits. With ``log`` the record
     carries per-frame arrays (t, measured, valid, q, qdot, ee, ball, target,
-    catch_point, has_catch_point, status, coef, t_ref, pred_ok).
+    catch_point, has_catch_point, status, coef, t_ref, pred_ok). ``measurements``
+    replaces the noise model (see :func:`~ballcatch.sim.simulate_batch`).
     """
     ms = config.arm.max_speed if max_speed is None else max_speed
     batch = TrialBatch(p0=np.asarray(p0, float)[None], v=np.asarray(v, float)[None],
                        q0=np.asarray(q0, float)[None], max_speed=np.asarray(ms, float)[None],
                        noise=np.array([noise], float), seed=np.array([seed], np.uint64))
-    return record(simulate_batch(config, batch, log=log), 0, seed)
+    return record(simulate_batch(config, batch, log=log, measurements=measurements), 0, seed)
