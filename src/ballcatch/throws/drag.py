@@ -45,11 +45,11 @@ class DragModel:
     def __post_init__(self) -> None:
         for name in ("mass", "radius"):
             val = getattr(self, name)
-            if not (isinstance(val, numbers.Real) and math.isfinite(val) and val > 0):
+            if not (isinstance(val, numbers.Real) and math.isfinite(val) and float(val) > 0):
                 raise ValueError(f"DragModel.{name} must be a positive finite number, got {val!r}")
         for name in ("cd", "rho"):
             val = getattr(self, name)
-            if not (isinstance(val, numbers.Real) and math.isfinite(val) and val >= 0):
+            if not (isinstance(val, numbers.Real) and math.isfinite(val) and float(val) >= 0):
                 raise ValueError(f"DragModel.{name} must be a finite number >= 0, got {val!r}")
 
     @property
