@@ -18,6 +18,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "ballcatch.cli.throws",
     "ballcatch.cli.simulate",
     "ballcatch.cli.plan",
+    "ballcatch.cli.study",
     "ballcatch.cli.prospective",
     "ballcatch.cli.detect",
     "ballcatch.cli.calibrate",

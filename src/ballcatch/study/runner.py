@@ -1,0 +1,164 @@
+"""Run a study end to end: check the output folder, simulate the missing cells (saving
+each as it completes), assemble the tables, compute the feasibility bound, write the report.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from ballcatch import __version__
+from ballcatch.robot import RELAXED_SPEED_FACTOR
+from ballcatch.sim import CAPTURE_RADIUS
+from ballcatch.study import store
+from ballcatch.study.design import Cell, StudyDesign
+from ballcatch.study.engines import Engine, make_engine
+from ballcatch.study.execute import make_tasks
+from ballcatch.study.progress import Progress, Silent
+from ballcatch.study.tables import assemble_trials, cell_table, feasibility_table, summary_table
+
+
+@dataclass(frozen=True)
+class StudyOutputs:
+    """Where a finished study's files are, and what the run did (times in s)."""
+
+    out: Path
+    report: Path | None
+    trials: Path
+    summary: Path
+    feasibility: Path
+    manifest: Path
+    cells_run: int
+    cells_reused: int
+    timings: dict = field(default_factory=dict)
+
+
+def _csv_bytes(table: pa.Table) -> bytes:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(table.column_names)
+    for row in zip(*(table[c].to_pylist() for c in table.column_names), strict=True):
+        w.writerow(["" if v is None else (f"{v:.10g}" if isinstance(v, float) else v) for v in row])
+    return buf.getvalue().encode("utf-8")
+
+
+def _valid_cell_file(out: Path, cid: int, n_rows: int) -> bool:
+    try:
+        return pq.read_metadata(store.cell_path(out, cid)).num_rows == n_rows
+    except Exception:  # unreadable: recompute it
+        return False
+
+
+def run_study(
+    design: StudyDesign,
+    out: str | Path,
+    *,
+    engine: str | Engine = "local",
+    address: str | None = None,
+    workers: int = 2,
+    resume: bool = False,
+    progress: Progress | None = None,
+    report: bool = True,
+    max_trials_per_call: int | None = None,
+) -> StudyOutputs:
+    """Run ``design`` into folder ``out`` and return where everything went.
+
+    ``resume``: keep the finished cells saved in ``out/cells`` (same seed and
+    throws required) and run only the missing ones; otherwise a previous run's
+    cells are discarded. Raises :class:`~ballcatch.study.store.OutputError` or
+    ValueError before any computation when the folder or the engine is unusable.
+    """
+    progress = progress or Silent()
+    t_start = time.perf_counter()
+    out = store.prepare_output(out, design.n_trials)
+    eng = make_engine(engine, address=address, workers=workers) if isinstance(engine, str) \
+        else engine
+    previous = store.read_manifest(out)
+    if resume and previous is not None:
+        old = previous.get("design", {})
+        if old.get("seed") != design.seed or old.get("throws") != design.to_json()["throws"]:
+            raise store.OutputError(
+                f"{out} holds a study with another seed or throw set (seed {old.get('seed')}); "
+                "resume needs the same --seed, or use another --out")
+    store.remove_stale_temp_files(out)
+    if not resume:
+        n_old = store.discard_cells(out)
+        if n_old:
+            progress.log(f"discarded {n_old} cells of a previous run in {out} "
+                         "(use --resume to keep them)")
+    cells = design.cells()
+    n_throws = len(design.throw_indices)
+    by_id: dict[int, Cell] = {c.cell_id: c for c in cells}
+    done = {cid for cid in store.finished_cells(out) & set(by_id)
+            if _valid_cell_file(out, cid, n_throws)}
+    todo = [c for c in cells if c.cell_id not in done]
+    manifest = {"ballcatch_version": __version__, "design": design.to_json(),
+                "status": "running", "cells_total": len(cells)}
+    store.write_manifest(out, manifest)
+    if done:
+        progress.log(f"resuming: {len(done)} of {len(cells)} cells already done")
+    tasks = make_tasks(todo, design.seed, design.throws, max_trials_per_call)
+    progress.start(len(cells), design.n_trials, len(done), len(done) * n_throws)
+
+    fresh: dict[int, pa.Table] = {}  # cells run now: no need to read them back
+
+    def on_done(task, results) -> None:
+        for cid, cols in results:
+            fresh[cid] = cell_table(by_id[cid], cols)
+            store.write_cell(out, cid, fresh[cid])
+        progress.advance(len(results), len(results) * n_throws)
+
+    try:
+        t_sim = time.perf_counter()
+        eng.run(tasks, on_done)
+        progress.finish()
+        t_sim = time.perf_counter() - t_sim
+
+        t_asm = time.perf_counter()
+        feas = feasibility_table(design)
+        t_feas = time.perf_counter() - t_asm
+        trials = assemble_trials([fresh[c.cell_id] if c.cell_id in fresh
+                                  else store.read_cell(out, c.cell_id) for c in cells], feas)
+        summary = summary_table(trials)
+        paths = {name: out / name for name in ("trials.parquet", "summary.parquet", "summary.csv",
+                                              "feasibility.parquet")}
+        store.write_parquet(paths["trials.parquet"], trials)
+        store.write_parquet(paths["summary.parquet"], summary)
+        store.atomic_write_bytes(paths["summary.csv"], _csv_bytes(summary))
+        store.write_parquet(paths["feasibility.parquet"], feas)
+        t_asm = time.perf_counter() - t_asm
+
+        report_path = None
+        t_rep = time.perf_counter()
+        timings = {"simulate_s": t_sim, "feasibility_s": t_feas, "assemble_s": t_asm}
+        if report:
+            from ballcatch.study.replay import replay_payload, select_trials
+            from ballcatch.study.report import build_report
+
+            replay = replay_payload(select_trials(trials))
+            info = {"capture_radius": CAPTURE_RADIUS, "relaxed_factor": RELAXED_SPEED_FACTOR,
+                    "timing_text": f"Simulated {len(todo)} cells in {t_sim:.1f} s "
+                                   f"({len(done)} reused) with the {eng.name} engine."}
+            text = build_report(design, summary, trials, feas, replay, info,
+                                mapper=getattr(eng, "map", None))
+            report_path = store.atomic_write_text(out / "report.html", text)
+            timings["replay_mismatches"] = sum(not t["matches_table"] for t in replay["trials"])
+    finally:
+        close = getattr(eng, "close", None)  # the run owns the engine (worker pool)
+        if close is not None:
+            close()
+    timings["report_s"] = time.perf_counter() - t_rep
+    timings["total_s"] = time.perf_counter() - t_start
+    manifest.update(status="complete", cells_run=len(todo), cells_reused=len(done),
+                    engine=eng.name, timings=timings)
+    manifest_path = store.write_manifest(out, manifest)
+    return StudyOutputs(out=out, report=report_path, trials=paths["trials.parquet"],
+                        summary=paths["summary.parquet"], feasibility=paths["feasibility.parquet"],
+                        manifest=manifest_path, cells_run=len(todo), cells_reused=len(done),
+                        timings=timings)

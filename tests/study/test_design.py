@@ -1,0 +1,93 @@
+"""The factorial design: cell ids, seeds, groups, factor parsing and its errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ballcatch.rng import derive_seed
+from ballcatch.study.design import (
+    DEFAULT_LEVELS,
+    FACTORS,
+    QUICK_LEVELS,
+    StudyDesign,
+    cell_id,
+    parse_factors,
+    trial_seeds,
+    valid_levels,
+)
+from ballcatch.study.execute import make_tasks
+
+
+def test_default_design_is_the_full_factorial_of_spec_9():
+    d = StudyDesign()
+    cells = d.cells()
+    assert d.n_cells == len(cells) == 2 * 2 * 5 * 2 * 2 * 2 * 2 == 320
+    assert d.n_trials == 100_800
+    assert len({c.cell_id for c in cells}) == 320
+    combos = {tuple(c.levels()[f] for f in FACTORS) for c in cells}
+    assert len(combos) == 320
+    # Groups by (strategy, timing, rate): 8 calls of 40 cells x 315 = 12,600 trials.
+    tasks = make_tasks(cells, 0, None)
+    assert len(tasks) == 8 and {t.n_trials for t in tasks} == {12_600}
+    assert all(len({(c.strategy, c.timing, c.rate) for c in t.cells}) == 1 for t in tasks)
+
+
+def test_cell_id_is_mixed_radix_over_every_valid_level():
+    valid = valid_levels()
+    levels = {f: valid[f][-1] for f in FACTORS}
+    n_total = int(np.prod([len(valid[f]) for f in FACTORS]))
+    assert cell_id(levels) == n_total - 1
+    assert cell_id({f: valid[f][0] for f in FACTORS}) == 0
+    # The least significant digit is the grid.
+    base = {f: valid[f][0] for f in FACTORS}
+    assert cell_id({**base, "grid": "shifted"}) == 1
+    assert cell_id({**base, "limits": "relaxed"}) == 2
+
+
+def test_a_restricted_design_keeps_the_full_designs_ids_and_seeds():
+    full = {c.levels()["strategy"] + str(c.levels()): c.cell_id for c in StudyDesign().cells()}
+    sub = StudyDesign(levels=tuple(parse_factors(
+        ["noise=0.025", "rate=120", "strategy=closest-point"]).items()), seed=3)
+    assert sub.n_cells == 2 * 8
+    for c in sub.cells():
+        assert full[c.levels()["strategy"] + str(c.levels())] == c.cell_id
+    s = trial_seeds(3, 17, np.arange(4))
+    np.testing.assert_array_equal(s, derive_seed(3, 17, np.arange(4)))
+    assert s.dtype == np.uint64 and len(set(s.tolist())) == 4
+
+
+def test_quick_design_is_16_cells():
+    d = StudyDesign(levels=tuple(QUICK_LEVELS.items()))
+    assert d.n_cells == 16 and d.level("noise") == (0.0, 0.025)
+    assert d.level("rate") == (30.0, 120.0) and d.level("pose") == ("standard",)
+
+
+def test_parse_factors_normalises_numbers_and_order():
+    lv = parse_factors(["noise=0.010,0", "rate=120.0,30", "strategy=closest-point"])
+    assert lv["noise"] == (0.0, 0.01) and lv["rate"] == (30.0, 120.0)
+    assert lv["strategy"] == ("closest-point",) and lv["grid"] == DEFAULT_LEVELS["grid"]
+
+
+@pytest.mark.parametrize("tokens,match", [
+    (["noise=0.02"], r"unknown noise '0.02'; valid: 0, 0.01, 0.025, 0.05, 0.1"),
+    (["strategy=magic"], r"unknown strategy 'magic'; valid: fixed-height, closest-point"),
+    (["colour=red"], r"unknown factor 'colour'; valid: strategy, timing, rate, noise, pose"),
+    (["rate=fast"], r"unknown rate 'fast'; valid: 30, 120"),
+    (["pose"], r"FACTOR=V1,V2"),
+    (["grid="], r"needs at least one value; valid: centred, shifted"),
+    (["rate=30", "rate=120"], r"given twice"),
+])
+def test_bad_factors_name_the_valid_ones(tokens, match):
+    with pytest.raises(ValueError, match=match):
+        parse_factors(tokens)
+
+
+def test_design_round_trips_through_json():
+    d = StudyDesign(levels=tuple(parse_factors(["noise=0,0.1"]).items()), seed=9,
+                    throws=(5, 1, 3))
+    again = StudyDesign.from_json(d.to_json())
+    assert again == d and again.throws == (1, 3, 5)
+    assert [c.cell_id for c in again.cells()] == [c.cell_id for c in d.cells()]
+    with pytest.raises(ValueError, match="throw indices"):
+        StudyDesign(throws=(400,))
