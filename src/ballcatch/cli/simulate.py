@@ -22,6 +22,7 @@ from ballcatch.sim import CAPTURE_RADIUS, CatchRule, SimConfig, simulate_trial
 from ballcatch.sim.motion import MOTIONS
 from ballcatch.strategies import STRATEGIES, STUDY_HEIGHT, TIMINGS
 from ballcatch.throws import single_throw, throw_to
+from ballcatch.throws.drag import BALLS
 
 POSES = ("standard", "manipulability")
 
@@ -57,6 +58,8 @@ def register(sub) -> None:
     p.add_argument("--motion", type=choice_of(MOTIONS, "motion"), default="velocity",
                    help="how the arm follows the target: velocity (the source's control, default), "
                    "trapezoid, quintic or ruckig (joint planners at 1 ms)")
+    p.add_argument("--drag", type=choice_of(BALLS, "ball"), default=None,
+                   help=f"quadratic air drag on the true ball: {', '.join(BALLS)} (default: none)")
     p.add_argument("--camera", type=choice_of(("color", "cloud", "fused"), "detector"), default=None,
                    help="camera in the loop: render each frame with the synthetic Kinect and "
                    "measure the ball with this detector instead of the noise model")
@@ -95,7 +98,7 @@ def build(args):
                        perception=PerceptionModel(rate=args.rate, noise=args.noise,
                                                   latency=args.latency, drop_probability=args.drop),
                        controller=VelocityController(method=args.controller), arm=arm,
-                       motion=args.motion,
+                       motion=args.motion, drag=args.drag,
                        capture_radius=args.capture_radius, catch_rule=args.catch_rule)
     q0 = poses(CYTON_3DOF)[args.pose]
     return config, throw, q0
@@ -120,6 +123,7 @@ def run(args) -> int:
     out.update({
         "strategy": config.strategy, "timing": config.timing, "noise_m": args.noise,
         "rate_hz": args.rate, "pose": args.pose, "limits": args.limits, "motion": args.motion,
+        "drag": args.drag,
         "throw": {"p0_m": throw.p0[0], "v_m_s": throw.v[0], "v0_m_s": v0[0],
                   "theta_deg": np.degrees(theta[0]), "phi_deg": np.degrees(phi[0])},
         "capture_radius_m": config.capture_radius,

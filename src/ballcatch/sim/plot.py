@@ -13,6 +13,7 @@ from ballcatch.robot.kinematics import forward
 from ballcatch.sim.config import SimConfig
 from ballcatch.sim.trial import TrialRecord
 from ballcatch.throws.grid import ThrowSet
+from ballcatch.throws.drag import drag_trajectory
 from ballcatch.throws.projectile import position
 
 
@@ -47,7 +48,10 @@ def plot_trial(rec: TrialRecord, config: SimConfig, throw: ThrowSet, path: str) 
     logs = rec.logs
     arm = config.arm
     t_dense = np.arange(0.0, rec.end_time + 1e-9, 1e-3)
-    ball = position(throw.p0[0], throw.v[0], t_dense, config.g)
+    if config.drag is None:
+        ball = position(throw.p0[0], throw.v[0], t_dense, config.g)
+    else:
+        ball = drag_trajectory(throw.p0[:1], throw.v[:1], t_dense, config.drag, g=config.g)[0][:, 0]
     ee_frames = forward(arm, logs["q"])
     fig, axes = plt.subplots(1, 3, figsize=(16, 5.2), gridspec_kw={"width_ratios": [1, 1.3, 1]})
     views = ((0, 1, "x (m)", "y (m)", "top view"), (1, 2, "y (m)", "z (m)", "side view"))
