@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ballcatch.estimation.base import Prediction
+from ballcatch.estimation.initial_fit import solve_hankel3
 from ballcatch.throws.projectile import G
 
 
@@ -21,25 +22,6 @@ def _solve2(s0, s1, s2, b0, b1):
     ok = det > 0
     d = np.where(ok, det, 1.0)
     return (b0 * s2 - b1 * s1) / d, (s0 * b1 - s1 * b0) / d, ok, d
-
-
-def _solve3(s0, s1, s2, s3, s4, b0, b1, b2):
-    # Symmetric M = [[s0 s1 s2], [s1 s2 s3], [s2 s3 s4]]; cofactors.
-    c00 = s2 * s4 - s3 * s3
-    c01 = -(s1 * s4 - s3 * s2)
-    c02 = s1 * s3 - s2 * s2
-    c11 = s0 * s4 - s2 * s2
-    c12 = -(s0 * s3 - s1 * s2)
-    c22 = s0 * s2 - s1 * s1
-    det = s0 * c00 + s1 * c01 + s2 * c02
-    ok = det > 1e-300
-    d = np.where(ok, det, 1.0)
-    x0 = (c00 * b0 + c01 * b1 + c02 * b2) / d
-    x1 = (c01 * b0 + c11 * b1 + c12 * b2) / d
-    x2 = (c02 * b0 + c12 * b1 + c22 * b2) / d
-    inv = np.stack((np.stack((c00, c01, c02), -1), np.stack((c01, c11, c12), -1),
-                    np.stack((c02, c12, c22), -1)), -2) / d[..., None, None]
-    return x0, x1, x2, ok, inv
 
 
 class LeastSquares:
@@ -126,7 +108,8 @@ class LeastSquares:
             cov[:, 2, 0, 1] = cov[:, 2, 1, 0] = -var * s[1] / det
             cov[:, 2, 1, 1] = var * s[0] / det
         else:
-            c0, c1, c2, ok3, inv = _solve3(s[0], s[1], s[2], s[3], s[4], b[2, 0], b[2, 1], b[2, 2])
+            c0, c1, c2, inv, ok3 = solve_hankel3(s[0], s[1], s[2], s[3], s[4],
+                                                 b[2, 0], b[2, 1], b[2, 2])
             coef[:, 2, 0], coef[:, 2, 1], coef[:, 2, 2] = c0, c1, c2
             ok_all &= ok3
             cb = c0 * b[2, 0] + c1 * b[2, 1] + c2 * b[2, 2]
