@@ -66,3 +66,19 @@ def test_batch_equals_loop_with_a_planner():
 def test_unknown_motion():
     with pytest.raises(ValueError, match="valid: velocity, trapezoid, quintic, ruckig"):
         SimConfig(motion="teleport")
+
+
+def test_ruckig_sync_failure_does_not_break_the_limits():
+    # Landing-grid throw 218 from the standard pose, time-aware at 120 Hz: Ruckig's
+    # time synchronisation fails numerically once ("error in step 2 ... t sync");
+    # the replanner must retry without synchronisation instead of jumping.
+    from ballcatch.robot import STANDARD_POSE
+
+    ts = landing_grid().subset([218])
+    b = TrialBatch(ts.p0, ts.v, STANDARD_POSE, ARM.max_speed, 0.0, np.array([0], np.uint64))
+    cfg = SimConfig(strategy="time-aware", perception=PerceptionModel(rate=120), motion="ruckig")
+    res = simulate_batch(cfg, b)
+    lim = planner_limits(ARM, ARM.max_speed)
+    assert res.peak_joint_accel[0] <= lim.amax.max() * (1 + 1e-6)
+    assert res.peak_joint_jerk[0] <= lim.jmax.max() * (1 + 1e-6)
+    assert res.caught[0]

@@ -353,7 +353,16 @@ class RuckigReplanner:
         try:
             result = s.otg.update(inp, out)
         except ruckig.RuckigError as exc:
-            return self._fallback(s, q, PlanStatus.CALCULATION_ERROR, str(exc).strip())
+            # Ruckig's time synchronisation occasionally fails numerically ("error in
+            # step 2 ... for t sync"); without synchronisation every joint is still
+            # time-optimal and within its limits, so retry that before falling back.
+            inp.synchronization = ruckig.Synchronization.No
+            try:
+                result = s.otg.update(inp, out)
+            except ruckig.RuckigError:
+                return self._fallback(s, q, PlanStatus.CALCULATION_ERROR, str(exc).strip())
+            finally:
+                inp.synchronization = self._sync
         status = _RESULT_STATUS.get(result, PlanStatus.CALCULATION_ERROR)
         if not status.ok:
             return self._fallback(s, q, status, f"ruckig returned {result.name}")

@@ -254,10 +254,16 @@ def simulate_batch(
                            arm.q_min, arm.q_max)
     else:
         q_all = np.concatenate(q_paths + [q[None]], axis=0)  # (steps + 1, N, 3) from step 0
+        # Finite differences over each trial's own flight only (the arm is frozen after it).
+        q_all = np.where((np.arange(q_all.shape[0])[:, None] <= end_step)[..., None], q_all,
+                         q_all[np.minimum(end_step, q_all.shape[0] - 1), np.arange(n)][None])
         vel = np.diff(q_all, axis=0) / dt
         acc = np.diff(vel, axis=0) / dt
-        peak_acc = np.max(np.abs(acc), axis=(0, 2)) if len(acc) else peak_acc
-        peak_jerk = np.max(np.abs(np.diff(acc, axis=0)), axis=(0, 2)) / dt if len(acc) > 1 \
+        inside = (np.arange(acc.shape[0])[:, None] + 2 <= end_step)[..., None]
+        peak_acc = np.max(np.abs(np.where(inside, acc, 0.0)), axis=(0, 2)) if len(acc) else peak_acc
+        jerk = np.diff(acc, axis=0) / dt
+        inside = (np.arange(jerk.shape[0])[:, None] + 3 <= end_step)[..., None]
+        peak_jerk = np.max(np.abs(np.where(inside, jerk, 0.0)), axis=(0, 2)) if len(jerk) \
             else peak_jerk
 
         def q_sub(kk, ii, m):

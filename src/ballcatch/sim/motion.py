@@ -12,6 +12,12 @@ joint goal (IK, selection rule) and let an online planner from
 * ``ruckig`` — time-optimal jerk-limited replanning from the current state
   (Ruckig), every step the goal changes.
 
+Ruckig's free edition does not enforce position limits, and a replanned
+trapezoid or quintic can overshoot too when the goal moves: the arm is then
+clamped at the joint limit and that joint stops (velocity and acceleration
+zero), which shows as an acceleration spike in the trial's peak values (a hit
+of the hard stop); the steps where it happens are counted in ``limit_hits``.
+
 Planners need acceleration (and, for Ruckig, jerk) limits. The thesis-faithful
 arm has none; then the ``realistic`` preset's are used (documented in
 docs/model.md), scaled with the trial's speed limits (relaxed runs scale all).
@@ -45,6 +51,8 @@ class PlannerMotion:
             raise ValueError(f"unknown planner motion {name!r}; valid: {', '.join(MOTIONS[1:])}")
         self.arm = arm
         self.planners = [online_planner(name, dt, planner_limits(arm, ms)) for ms in max_speed]
+        #: Steps at which a trial's plan overshot a joint limit and was clamped there.
+        self.limit_hits = np.zeros(len(self.planners), dtype=np.int64)
 
     def run(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, goal: np.ndarray,
             active: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -58,8 +66,13 @@ class PlannerMotion:
             qi, vi, ai, gi = q[i], qd[i], qdd[i], goal[i]
             for m in range(steps):
                 st = planner.step(qi, vi, ai, gi)
-                qi = np.clip(np.asarray(st.q, float), self.arm.q_min, self.arm.q_max)
+                raw = np.asarray(st.q, float)
+                qi = np.clip(raw, self.arm.q_min, self.arm.q_max)
                 vi, ai = np.asarray(st.qd, float), np.asarray(st.qdd, float)
+                hit = qi != raw  # the plan overshot a joint limit: the joint stops there
+                if hit.any():
+                    vi, ai = np.where(hit, 0.0, vi), np.where(hit, 0.0, ai)
+                    self.limit_hits[i] += 1
                 out[m + 1, i] = qi
             qd[i], qdd[i] = vi, ai
         del n
