@@ -17,12 +17,14 @@ COMMAND_MODULES: tuple[str, ...] = (
     "ballcatch.cli.robot",
     "ballcatch.cli.throws",
     "ballcatch.cli.simulate",
+    "ballcatch.cli.prospective",
     "ballcatch.cli.plan",
     "ballcatch.cli.study",
-    "ballcatch.cli.prospective",
     "ballcatch.cli.detect",
     "ballcatch.cli.calibrate",
     "ballcatch.cli.hsv_tune",
+    "ballcatch.cli.ros",
+    "ballcatch.cli.bag",
 )
 
 

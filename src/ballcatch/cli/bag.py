@@ -1,0 +1,237 @@
+"""``ballcatch record`` (a live run to a ROS 1 bag), ``ballcatch replay`` (the offline pipeline)."""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+from ballcatch.cli.common import UsageError, choice_of, finite_float, positive_float, print_json
+
+#: Topics recorded by default (the graph's; camera topics are added for the camera source).
+RECORD_TOPICS = ("/ballCord", "/ball3D", "/catch_point", "/predicted_trajectory", "/joint_states",
+                 "/joint_velocity_command", "/joint_goal", "/catch_result", "/ballcatch/throw",
+                 "/ballcatch/latency", "/tf")
+CAMERA_TOPICS = ("/camera/rgb/image_color", "/camera/depth/points")
+FORMATS = ("ros1", "ros2-sqlite3", "ros2-mcap")
+
+
+def register(sub) -> None:
+    from ballcatch.cli.ros import add_graph_options
+    from ballcatch.estimation import ESTIMATORS
+    from ballcatch.perception.detectors import DETECTORS
+    from ballcatch.strategies import STRATEGIES, TIMINGS
+
+    r = sub.add_parser(
+        "record", help="record a run of the ROS graph to a ROS 1 bag",
+        description="Run the simulated graph (as `ballcatch ros demo`) through one throw and "
+        "record its topics with Debian's `rosbag record`; or, with --attach, record the "
+        "running master's topics for --duration seconds.")
+    r.add_argument("out", metavar="OUT.bag", help="the bag to write (must not exist)")
+    add_graph_options(r)
+    r.add_argument("--topics", nargs="+", metavar="TOPIC",
+                   help="topics to record (default: the graph's, plus the camera's for "
+                   "--source camera)")
+    r.add_argument("--attach", action="store_true",
+                   help="record from the master at ROS_MASTER_URI instead of running a graph")
+    r.add_argument("--duration", type=positive_float, default=5.0,
+                   help="with --attach: seconds to record (default 5)")
+    r.add_argument("--json", action="store_true", help="machine-readable output")
+    r.set_defaults(func=run_record)
+
+    p = sub.add_parser(
+        "replay", help="the offline pipeline over bags: throws, outliers, prediction residuals",
+        description="Read ball points (PointStamped/PoseStamped) or camera frames (Image + "
+        "PointCloud2) from ROS 1 or ROS 2 bags, cut throws, reject outliers, rotate each "
+        "throw into our frame (gravity along -z), report prediction residuals (first half "
+        "of each throw's samples predicting the second half) and run the estimator, "
+        "strategy and simulated arm at every sample; optionally write the results to a bag.")
+    p.add_argument("bags", nargs="+", metavar="BAG",
+                   help="a .bag file, a ROS 2 bag folder, or a folder of bags")
+    p.add_argument("--topic", help="ball-point topic (default: /ballCord, "
+                   "/kinova/ball/init_pose, or the only point topic; else camera topics)")
+    p.add_argument("--out", metavar="OUT_BAG",
+                   help="write ball points, catch points, predictions and joint states here "
+                   "(.bag: ROS 1, else a ROS 2 bag folder; one input bag only)")
+    p.add_argument("--format", type=choice_of(FORMATS, "format"),
+                   help="output format: ros1, ros2-sqlite3, ros2-mcap (default by extension)")
+    p.add_argument("--strategy", type=choice_of(STRATEGIES, "strategy"), default="closest-point")
+    p.add_argument("--timing", type=choice_of(TIMINGS, "timing"), default="at-once")
+    p.add_argument("--estimator", type=choice_of(ESTIMATORS, "estimator"), default="ls",
+                   help="estimator for the chain and the residuals (default ls)")
+    p.add_argument("--frame", type=choice_of(("auto", "as-is"), "frame"), default="auto",
+                   help="auto: rotate each throw so its detected gravity is -z (default); "
+                   "as-is: the bag is in our frame")
+    p.add_argument("--offset", nargs=3, type=finite_float, metavar=("X", "Y", "Z"),
+                   default=(0.0, 0.0, 0.0),
+                   help="m, added to the points after the rotation: where the recording's "
+                   "origin sits in our frame (default 0 0 0)")
+    p.add_argument("--detector", type=choice_of(DETECTORS, "detector"), default="fused",
+                   help="detector for camera topics (default fused)")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=run_replay)
+
+
+# --------------------------------------------------------------------------- record
+
+
+def _rosbag_cmd(out: Path, topics) -> list[str]:
+    exe = shutil.which("rosbag")
+    if exe is None:
+        raise UsageError("rosbag not found (apt install python3-rosbag; scripts/setup-ros.sh)")
+    return [exe, "record", "--tcpnodelay", "-O", str(out), *topics]
+
+
+def _wait_subscribed(master_uri: str, topics, timeout: float = 30.0) -> None:
+    """Wait until a `rosbag record` node subscribes to every topic that has a publisher."""
+    import xmlrpc.client
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        code, _, (pubs, subs, _) = xmlrpc.client.ServerProxy(master_uri).getSystemState("/cli")
+        published = {t for t, _ in pubs}
+        recorders = {t for t, nodes in subs if any(n.startswith("/record_") for n in nodes)}
+        if code == 1 and all(t in recorders for t in topics if t in published):
+            time.sleep(0.5)  # connections follow the registration
+            return
+        time.sleep(0.1)
+    raise UsageError(f"rosbag record did not subscribe within {timeout:g} s")
+
+
+def run_record(args) -> int:
+    from ballcatch.cli.ros import check_ros, graph_config, throw_of
+    from ballcatch.ros import processes
+
+    check_ros()
+    out = Path(args.out)
+    if out.suffix != ".bag":
+        raise UsageError(f"record writes ROS 1 bags: OUT must end in .bag, got {args.out!r} "
+                         "(convert with `ballcatch replay IN.bag --out OUT`)")
+    if out.exists():
+        raise UsageError(f"{args.out!r} exists; record writes a new bag")
+    if not out.parent.resolve().is_dir():
+        raise UsageError(f"output folder does not exist: {out.parent}")
+    out = out.resolve()
+    topics = list(args.topics or RECORD_TOPICS)
+    if args.topics is None and args.source == "camera":
+        topics += CAMERA_TOPICS
+    if args.attach:
+        import os
+
+        uri = os.environ.get("ROS_MASTER_URI", "")
+        if not uri or not processes.master_online(uri):
+            raise UsageError(f"--attach: no ROS master answers at ROS_MASTER_URI={uri!r}")
+        home = Path(tempfile.mkdtemp(prefix="ballcatch-record-"))
+        proc = processes.start(_rosbag_cmd(out, topics), processes.ros_env(uri, home),
+                               home / "rosbag.log")
+        try:
+            time.sleep(args.duration)
+        finally:
+            processes.stop(proc)
+            shutil.rmtree(home, ignore_errors=True)
+        return _report_bag(out, None, args.json)
+
+    from ballcatch.robot import poses
+    from ballcatch.ros.runner import GraphError, LiveGraph
+
+    cfg = graph_config(args)
+    throw = throw_of(args)
+    workdir = Path(args.workdir or tempfile.mkdtemp(prefix="ballcatch-rec-"))
+    keep = args.workdir is not None
+    result = None
+    try:
+        with LiveGraph(cfg, workdir, launch=args.launch) as graph:
+            rec = processes.start(_rosbag_cmd(out, topics), graph.env, workdir / "rosbag.log")
+            graph.extra["rosbag"] = rec  # stopped (SIGINT: the bag is closed) with the graph
+            _wait_subscribed(graph.master_uri, topics)
+            outcome = graph.throw(throw.p0[0], throw.v[0], seed=args.seed, noise=args.noise,
+                                  q0=poses()[args.pose])
+            result = outcome.result
+            time.sleep(0.5)
+            processes.stop(graph.extra.pop("rosbag"))
+    except GraphError as e:
+        keep = True
+        raise UsageError(f"{str(e).splitlines()[0]} (logs kept in {workdir})") from None
+    finally:
+        from ballcatch.cli.ros import _shutdown_rospy
+
+        _shutdown_rospy()
+        if not keep:
+            shutil.rmtree(workdir, ignore_errors=True)
+    return _report_bag(out, result, args.json)
+
+
+def _report_bag(out: Path, result, as_json: bool) -> int:
+    from ballcatch.io.bags import bag_topics
+
+    if not out.exists():
+        raise UsageError(f"rosbag record wrote no bag at {out}")
+    topics = bag_topics(out)
+    report = {"bag": str(out), "topics": {t: {"type": mt, "messages": n}
+                                          for t, (mt, n) in sorted(topics.items())},
+              "catch_result": result}
+    if as_json:
+        print_json(report)
+        return 0
+    print(f"recorded {out}")
+    for t, d in report["topics"].items():
+        print(f"  {t:<28}{d['messages']:>7}  {d['type']}")
+    if result is not None:
+        print(f"throw: caught {'yes' if result.get('caught') else 'no'}, closest approach "
+              f"{result.get('min_distance', float('nan')) * 100:.2f} cm")
+    return 0
+
+
+# --------------------------------------------------------------------------- replay
+
+
+def run_replay(args) -> int:
+    from ballcatch.io.replay import ReplayParams, find_bags, replay_bag
+
+    try:
+        bags = find_bags(args.bags)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    if args.out is not None:
+        if len(bags) != 1:
+            raise UsageError(f"--out takes one input bag, got {len(bags)}")
+        if Path(args.out).exists():
+            raise UsageError(f"{args.out!r} exists; replay writes a new bag")
+        if not Path(args.out).resolve().parent.is_dir():
+            raise UsageError(f"output folder does not exist: {Path(args.out).parent}")
+    params = ReplayParams(strategy=args.strategy, timing=args.timing, estimator=args.estimator,
+                          frame=args.frame, offset=tuple(args.offset), detector=args.detector)
+    reports = []
+    for bag in bags:
+        try:
+            reports.append(replay_bag(bag, topic=args.topic, params=params, out=args.out,
+                                      out_format=args.format))
+        except ValueError as e:
+            raise UsageError(f"{bag}: {e}") from None
+    total = {"bags": len(reports), "samples": sum(r.n_samples for r in reports),
+             "throws": sum(r.n_throws for r in reports),
+             "outliers": sum(r.n_outliers for r in reports),
+             "rejected_in_throws": sum(t.n_rejected for r in reports for t in r.throws)}
+    if args.json:
+        print_json({"estimator": args.estimator, "strategy": args.strategy, "frame": args.frame,
+                    "offset_m": list(args.offset), "total": total,
+                    "bags": [r.as_dict() for r in reports]})
+        return 0
+    print(f"{'bag':<24}{'samples':>8}{'throws':>7}{'outliers':>9}  per throw: samples/rejected, "
+          f"gravity, residual median/RMS/max (m) over s ahead, catch points")
+    for r in reports:
+        head = f"{r.bag:<24}{r.n_samples:>8}{r.n_throws:>7}{r.n_outliers:>9}"
+        if not r.throws:
+            print(head + (f"  ({r.note})" if r.note else ""))
+        for i, t in enumerate(r.throws):
+            res = t.residuals
+            rs = "-" if res is None else (f"{res.median:.3f}/{res.rms:.3f}/{res.max:.3f} "
+                                          f"over {res.horizon:.2f} s")
+            print((head if i == 0 else " " * len(head)) + f"  {t.n_samples}/{t.n_rejected}, "
+                  f"g {t.gravity}, {rs}, {t.catch_points}")
+    print(f"total: {total['bags']} bags, {total['samples']} samples, {total['throws']} throws, "
+          f"{total['outliers']} outliers rejected (+{total['rejected_in_throws']} inside throws)")
+    if args.out:
+        print(f"wrote {args.out}")
+    return 0

@@ -1,0 +1,103 @@
+"""Node: inverse kinematics — catch point + arm state -> limited joint velocity command.
+
+    python -m ballcatch.ros.nodes.ik _rate:=30
+
+Subscribes  /catch_point (geometry_msgs/PoseStamped, world), /joint_states
+Publishes   /joint_velocity_command (sensor_msgs/JointState: the 7 Cyton joints' names and
+            velocities, rad/s, the 4 unused at 0; the catch point's stamp)
+            /joint_goal (sensor_msgs/JointState positions: the IK solution nearest the current
+            joints within the limits, for planner-driven arms)
+            /ballcatch/latency, /ballcatch/status
+Parameters  ~rate (Hz, 30: the velocity law's dt = 1/rate), ~limits (cyton), ~controller
+            (jinv | dls | jt), ~joint_space (false), ~gate (true), ~frame_id (world),
+            ~output (velocity: the command drives the arm, the goal is extra; goal: only the
+            joint goal, for a planner-driven arm — the latency report follows the output)
+
+Publishes NOTHING when the target is outside the workspace sphere or the
+analytic IK has no real solution (``~gate``; :class:`ballcatch.ros.graph.IkStep`).
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+
+from ballcatch.ros.nodes import common
+
+
+class IkNode:
+    def __init__(self) -> None:
+        import rospy
+        from geometry_msgs.msg import PoseStamped
+        from sensor_msgs.msg import JointState
+
+        from ballcatch.control import METHODS, VelocityController
+        from ballcatch.ros.graph import IkConfig, IkStep, JointStateBuffer
+        from ballcatch.ros.topics import (
+            CATCH_POINT,
+            JOINT_GOAL,
+            JOINT_STATES,
+            JOINT_VELOCITY_COMMAND,
+        )
+
+        self.arm = common.arm_param()
+        self.step = IkStep(IkConfig(
+            arm=self.arm, rate=common.positive("rate", 30.0),
+            controller=VelocityController(method=common.choice("controller", "jinv", METHODS)),
+            joint_space=common.param("joint_space", False, bool),
+            gate=common.param("gate", True, bool)))
+        self.frame = common.param("frame_id", "world", str)
+        self.output = common.choice("output", "velocity", ("velocity", "goal"))
+        self.states = JointStateBuffer(self.arm)
+        self.tb = common.TimeBase()
+        self.lock = threading.Lock()
+        self.reporter = common.Reporter("ik")
+        self.pub_cmd = self.reporter.watch(
+            "command", rospy.Publisher(JOINT_VELOCITY_COMMAND, JointState, queue_size=10))
+        self.pub_goal = self.reporter.watch(
+            "goal", rospy.Publisher(JOINT_GOAL, JointState, queue_size=10))
+        rospy.Subscriber(JOINT_STATES, JointState, self.on_joint_state, queue_size=50,
+                         tcp_nodelay=True)
+        rospy.Subscriber(CATCH_POINT, PoseStamped, self.on_catch_point, queue_size=10,
+                         tcp_nodelay=True)
+
+    def on_joint_state(self, msg) -> None:
+        q = common.catching(msg, "position")
+        if q is None:
+            return
+        qd = common.catching(msg, "velocity")
+        with self.lock:
+            self.states.add(self.tb.sec(msg.header.stamp), q, qd)
+
+    def on_catch_point(self, msg) -> None:
+        t_in = time.perf_counter()
+        if not common.frame_ok(msg.header, self.frame):
+            self.reporter.report(msg.header.stamp, t_in, False,
+                                 f"frame {msg.header.frame_id!r} is not {self.frame!r}")
+            return
+        t, p = self.tb.sec(msg.header.stamp), common.point_of(msg)
+        with self.lock:
+            q = self.states.at(t)
+        out = self.step.command(p, q)
+        if self.output == "velocity":
+            if out.qd is not None:
+                self.pub_cmd.publish(common.velocity_command(out.qd, msg.header.stamp))
+            self.reporter.report(msg.header.stamp, t_in, out.qd is not None, out.reason)
+            if out.q_goal is not None:
+                self.pub_goal.publish(common.joint_goal(out.q_goal, msg.header.stamp))
+            return
+        goal = out.q_goal if out.qd is not None else None  # the same gate
+        if goal is not None:
+            self.pub_goal.publish(common.joint_goal(goal, msg.header.stamp))
+        self.reporter.report(msg.header.stamp, t_in, goal is not None,
+                             out.reason or ("" if goal is not None else
+                                            "no IK solution within the joint limits"))
+
+
+def main() -> int:
+    return common.run("ik", IkNode)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
