@@ -126,3 +126,35 @@ def test_ctrl_c_keeps_finished_cells_and_resume_matches_a_straight_run(tmp_path)
     summary = pq.read_table(straight / "summary.parquet")
     assert pq.read_table(out / "summary.parquet").equals(summary)
     assert os.path.getsize(out / "summary.csv") == os.path.getsize(straight / "summary.csv")
+
+
+@pytest.mark.parametrize("argv,expected", [
+    (["--preset", "huge"], "unknown preset 'huge'; valid: default, quick, compare, control"),
+    (["--quick", "--preset", "compare"], "--quick is --preset quick"),
+    (["--factors", "estimator=magic"], "unknown estimator 'magic'; valid: ls, ls-g, rls"),
+    (["--factors", "motion=teleport"], "unknown motion 'teleport'; valid: velocity, trapezoid"),
+    (["--factors", "drag=golf"], "unknown drag 'golf'; valid: none, tennis, foam"),
+])
+def test_preset_and_new_factor_errors_are_one_line(capsys, tmp_path, argv, expected):
+    err = _err(capsys, [*argv, "--out", str(tmp_path / "o")])
+    assert expected in err and err.startswith("ballcatch study: error:")
+    assert not (tmp_path / "o").exists()
+
+
+def test_presets_and_factor_overrides_make_the_designs():
+    import argparse
+
+    from ballcatch.cli.study import design_from_args, register
+
+    sub = argparse.ArgumentParser().add_subparsers()
+    register(sub)
+    parse = sub.choices["study"].parse_args
+    d = design_from_args(parse(["--preset", "compare"]))
+    assert d.n_cells == 144 and d.level("estimator") == ("ls", "kf")
+    assert d.level("drag") == ("none", "tennis") and d.level("noise") == (0.0, 0.01, 0.025)
+    assert design_from_args(parse(["--quick"])) == design_from_args(parse(["--preset", "quick"]))
+    d = design_from_args(parse(["--preset", "control", "--factors", "motion=ruckig",
+                                "estimator=kf,ls", "drag=tennis"]))
+    assert d.level("motion") == ("ruckig",) and d.level("estimator") == ("ls", "kf")
+    assert d.level("drag") == ("tennis",) and d.level("timing") == ("at-once",)
+    assert d.n_cells == 2 * 1 * 2 * 2 * 2

@@ -39,10 +39,17 @@ def test_cell_id_is_mixed_radix_over_every_valid_level():
     n_total = int(np.prod([len(valid[f]) for f in FACTORS]))
     assert cell_id(levels) == n_total - 1
     assert cell_id({f: valid[f][0] for f in FACTORS}) == 0
-    # The least significant digit is the grid.
+    # The least significant digits are the SimConfig-level factors appended last (drag,
+    # then motion, then estimator), then the grid: the older factors keep their order.
     base = {f: valid[f][0] for f in FACTORS}
-    assert cell_id({**base, "grid": "shifted"}) == 1
-    assert cell_id({**base, "limits": "relaxed"}) == 2
+    n_est, n_mot, n_drag = (len(valid[f]) for f in ("estimator", "motion", "drag"))
+    assert FACTORS[-3:] == ("estimator", "motion", "drag")
+    assert cell_id({**base, "drag": "tennis"}) == 1
+    assert cell_id({**base, "motion": valid["motion"][1]}) == n_drag
+    assert cell_id({**base, "estimator": valid["estimator"][1]}) == n_mot * n_drag
+    inner = n_est * n_mot * n_drag
+    assert cell_id({**base, "grid": "shifted"}) == inner
+    assert cell_id({**base, "limits": "relaxed"}) == 2 * inner
 
 
 def test_a_restricted_design_keeps_the_full_designs_ids_and_seeds():
@@ -77,10 +84,56 @@ def test_parse_factors_normalises_numbers_and_order():
     (["pose"], r"FACTOR=V1,V2"),
     (["grid="], r"needs at least one value; valid: centred, shifted"),
     (["rate=30", "rate=120"], r"given twice"),
+    (["estimator=lsq"], r"unknown estimator 'lsq'; valid: ls, ls-g, rls, rls-g, rls-f0.98, kf"),
+    (["motion=spline"], r"unknown motion 'spline'; valid: velocity, trapezoid, quintic, ruckig"),
+    (["drag=golf"], r"unknown drag 'golf'; valid: none, tennis, foam$"),
+    (["drag="], r"drag needs at least one value; valid: none, tennis, foam"),
 ])
 def test_bad_factors_name_the_valid_ones(tokens, match):
     with pytest.raises(ValueError, match=match):
         parse_factors(tokens)
+
+
+def test_new_factors_parse_and_default_to_the_reference_model():
+    lv = parse_factors(["estimator=kf,ls", "motion=ruckig", "drag=tennis"])
+    assert lv["estimator"] == ("ls", "kf")  # canonical (registry) order
+    assert lv["motion"] == ("ruckig",) and lv["drag"] == ("tennis",)
+    assert DEFAULT_LEVELS["estimator"] == ("ls",) and DEFAULT_LEVELS["motion"] == ("velocity",)
+    assert DEFAULT_LEVELS["drag"] == ("none",)
+    d = StudyDesign(levels=tuple(lv.items()))
+    # SimConfig-level factors are part of the group key: 2 estimators -> twice the groups.
+    assert len(d.groups()) == 2 * 2 * 2 * 2
+    assert all(len({c.estimator for c in cs}) == 1 for cs in d.groups().values())
+    c = d.cells()[0]
+    assert c.group == (c.strategy, c.timing, c.rate, c.estimator, c.motion, c.drag)
+
+
+def test_sim_config_passes_estimator_motion_and_drag_through():
+    from ballcatch.study.conditions import sim_config, start_delay
+
+    cfg = sim_config("closest-point", "at-once", 120.0, "kf", "trapezoid", "foam")
+    assert cfg.estimator == "kf" and cfg.motion == "trapezoid"
+    assert cfg.drag is not None and cfg.drag.k > 0
+    assert sim_config("closest-point", "at-once", 30.0).drag is None
+    # Least squares needs 3 frames: the third is 2 frames after release, on the 1 ms grid.
+    assert start_delay("ls", 30.0) == 0.067 and start_delay("ls", 120.0) == 0.017
+    assert start_delay("kf", 30.0) == 0.1  # 4 samples
+
+
+def test_presets():
+    from ballcatch.study.design import COMPARE_LEVELS, CONTROL_LEVELS
+
+    cmp_ = StudyDesign(levels=tuple(COMPARE_LEVELS.items()))
+    assert cmp_.n_cells == 3 * 2 * 2 * 3 * 2 * 2
+    assert cmp_.level("strategy") == ("fixed-height", "closest-point", "time-aware")
+    ctl = StudyDesign(levels=tuple(CONTROL_LEVELS.items()))
+    assert ctl.n_cells == 2 * 3 * 2 * 2 and ctl.level("timing") == ("at-once",)
+    # Planner groups are split one cell per task so two workers share them.
+    tasks = make_tasks(ctl.cells(), 0, None)
+    slow = [t for t in tasks if t.motion != "velocity"]
+    assert slow and all(len(t.cells) == 1 for t in slow)
+    assert all(len(t.cells) == 2 for t in tasks if t.motion == "velocity")
+    assert sum(t.n_trials for t in tasks) == ctl.n_trials
 
 
 def test_design_round_trips_through_json():

@@ -138,3 +138,62 @@ def test_bigger_capture_radius_is_never_harder(radius):
     assert np.all(big.feasible | ~small.feasible)
     ok = small.feasible[:, 0]
     assert np.all(big.earliest_time[ok, 0] <= small.earliest_time[ok, 0])
+
+
+def _box_at(t, q0, speed, delay=0.0):
+    s = speed * max(t - delay, 0.0)
+    return np.maximum(ARM.q_min, q0 - s), np.minimum(ARM.q_max, q0 + s)
+
+
+def test_a_drag_ball_is_bounded_along_its_own_path():
+    from ballcatch.throws.drag import drag_time_at_height, drag_trajectory
+
+    grid = landing_grid()
+    free = feasibility(ARM, grid.p0, grid.v, STANDARD_POSE[None], ARM.max_speed[None])
+    cfg = SimConfig(arm=ARM, drag="tennis")
+    dragged = feasibility(ARM, grid.p0, grid.v, STANDARD_POSE[None], ARM.max_speed[None],
+                          config=cfg)
+    # The drag ball lands earlier (same release) and elsewhere: the bound changes.
+    t_end, _, ok = drag_time_at_height(grid.p0, grid.v, 0.0, cfg.drag, t_max=cfg.t_max)
+    np.testing.assert_allclose(dragged.end_time[ok], t_end[ok])
+    assert np.all(dragged.end_time < free.end_time)
+    both = free.feasible[:, 0] & dragged.feasible[:, 0]
+    differs = (free.feasible[:, 0] != dragged.feasible[:, 0]).sum() \
+        + (free.earliest_time[both, 0] != dragged.earliest_time[both, 0]).sum()
+    assert differs > 20
+    # Independently: at the earliest time the dragged ball (RK4 path, not the parabola)
+    # is within R of the reach box, one step earlier it is not.
+    R = cfg.capture_radius
+    for i in np.flatnonzero(dragged.feasible[:, 0])[::7]:
+        t = float(dragged.earliest_time[i, 0])
+        ts = np.array([t - 1e-3, t]) if t > 0 else np.array([t])
+        pos, _ = drag_trajectory(grid.p0[i][None], grid.v[i][None], ts, "tennis")
+        d = [float(min_distance_to_box(ARM, pos[k, 0], *_box_at(tk, STANDARD_POSE,
+                                                               ARM.max_speed)))
+             for k, tk in enumerate(ts)]
+        assert d[-1] <= R + 1e-9
+        if len(d) == 2:
+            assert d[0] > R
+
+
+def test_a_start_delay_shifts_the_reach_box():
+    grid = landing_grid()
+    q0 = np.stack([STANDARD_POSE] * 3)
+    speeds = np.stack([ARM.max_speed] * 3)
+    f = feasibility(ARM, grid.p0, grid.v, q0, speeds, start_delay=np.array([0.0, 0.067, 0.2]))
+    for c in (1, 2):  # a later start never helps: later earliest times, fewer throws
+        assert np.all(f.feasible[:, c - 1] | ~f.feasible[:, c])
+        ok = f.feasible[:, c]
+        assert np.all(f.earliest_time[ok, c] >= f.earliest_time[ok, c - 1])
+        assert np.any(f.earliest_time[ok, c] > f.earliest_time[ok, c - 1])
+    assert f.feasible[:, 2].sum() < f.feasible[:, 0].sum()
+    # Hand check: the joints may only move after the delay.
+    R = SimConfig().capture_radius
+    for i in np.flatnonzero(f.feasible[:, 2])[::9]:
+        t = float(f.earliest_time[i, 2])
+        p = position(grid.p0[i], grid.v[i], np.array([t, t - 1e-3]))
+        d = [float(min_distance_to_box(ARM, p[k], *_box_at(tk, STANDARD_POSE, speeds[2], 0.2)))
+             for k, tk in enumerate((t, t - 1e-3))]
+        assert d[0] <= R + 1e-9 and d[1] > R
+    with pytest.raises(ValueError, match="start_delay"):
+        feasibility(ARM, grid.p0, grid.v, q0, speeds, start_delay=-1.0)

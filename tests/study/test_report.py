@@ -59,7 +59,8 @@ def test_headline_table_shows_the_summary_numbers(report, small_study):
     _, _, summary = small_study
     for row in summary.to_pylist():
         if row["noise"] in (0.0, 0.025):
-            assert f"{row['caught']} / {row['feasible']} / {row['trials']}" in text
+            assert (f"{row['caught']} / {row['feasible']} / {row['feasible_delayed']} / "
+                    f"{row['trials']}") in text
 
 
 @pytest.mark.browser
@@ -142,3 +143,69 @@ def test_replay_payload_of_no_trials_is_valid_json():
     p = replay_payload([])
     assert p["trials"] == [] and p["arm"]["L2"] == CYTON_3DOF.L2
     assert json.loads(json.dumps(p, allow_nan=False)) == json.loads(json.dumps(p))
+
+
+@pytest.fixture(scope="module")
+def tiny_compare(tmp_path_factory):
+    """A tiny compare-preset run (every 35th throw, one noise level and rate)."""
+    from ballcatch.cli.main import main as cli
+
+    out = tmp_path_factory.mktemp("compare")
+    argv = ["study", "--preset", "compare", "--factors", "noise=0", "rate=120",
+            "strategy=closest-point,time-aware",
+            "--throw-stride", "35", "--out", str(out)]
+    assert cli(argv) == 0
+    import pyarrow.parquet as pq
+
+    return (out / "report.html").read_text(), pq.read_table(out / "summary.parquet").to_pylist()
+
+
+def _html_rows(fragment: str) -> list[list[str]]:
+    return [re.findall(r"<t[dh][^>]*>(.*?)</t[dh]>", tr)
+            for tr in re.findall(r"<tr>(.*?)</tr>", fragment)]
+
+
+def test_ranking_section_matches_the_summary_table(tiny_compare):
+    text, rows = tiny_compare
+    assert "<h2>Ranking</h2>" in text
+    overall = re.search(r"<div data-ranking='overall'>(.*?)</div>", text).group(1)
+    table = _html_rows(overall)[1:]
+    # Series shown compactly: strategy/timing/estimator (motion has one level here).
+    totals: dict[str, list[int]] = {}
+    for r in rows:
+        key = f"{r['strategy']}/{r['timing']}/{r['estimator']}"
+        t = totals.setdefault(key, [0, 0, 0, 0])
+        for j, k in enumerate(("caught", "feasible", "feasible_delayed", "trials")):
+            t[j] += r[k]
+    assert len(table) == len(totals) == 2 * 2 * 2
+    caught_order = []
+    for rank, label, caught, feas, feas_d, total, eff in table:
+        assert [int(caught), int(feas), int(feas_d), int(total)] == totals[label]
+        assert eff == (f"{100 * int(caught) / int(feas):.1f}%" if int(feas) else "n/a")
+        caught_order.append(int(caught))
+        assert int(rank) == 1 + sum(v[0] > int(caught) for v in totals.values())
+    assert caught_order == sorted(caught_order, reverse=True)
+    assert sum(caught_order) > 0
+    # One ranking per (drag, noise, rate): drag none and tennis.
+    assert "drag none, σ = 0 m, 120 Hz" in text and "drag tennis, σ = 0 m, 120 Hz" in text
+    # Headline tables: one per drag level, one row per series, with the delayed bound.
+    assert text.count("<h2>Headline: Cyton limits") == 2
+    for r in rows:
+        assert (f"{r['caught']} / {r['feasible']} / {r['feasible_delayed']} / "
+                f"{r['trials']}") in text
+    assert all(r["feasible_delayed"] <= r["feasible"] for r in rows)
+    assert all(r["caught_infeasible_delayed"] == 0 for r in rows)
+
+
+def test_series_labels_omit_factors_with_one_level():
+    from ballcatch.study.tables import series_label, series_list, varying_series_factors
+
+    base = {"strategy": "closest-point", "timing": "at-once", "estimator": "ls",
+            "motion": "velocity"}
+    rows = [base, {**base, "motion": "ruckig"}, {**base, "strategy": "time-aware"}]
+    vary = varying_series_factors(rows)
+    assert vary == ("strategy", "motion")
+    assert [series_label(k, vary) for k in series_list(rows)] == [
+        "closest-point/velocity", "closest-point/ruckig", "time-aware/velocity"]
+    assert varying_series_factors([base]) == ("strategy",)
+    assert series_label(tuple(base.values())) == "closest-point/at-once/ls/velocity"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
@@ -30,9 +31,14 @@ def test_trial_table_has_factors_seed_record_and_feasibility(straight):
     for col in ("cell_id", "strategy", "timing", "rate", "noise", "pose", "limits", "grid",
                 "throw_index", "grid_ix", "grid_iy", "landing_x", "landing_y", "seed",
                 "caught", "catch_time", "min_distance", "action_count", "catch_rule",
-                "feasible", "feasible_time", "path_time"):
+                "feasible", "feasible_time", "path_time", "estimator", "motion", "drag",
+                "start_delay", "feasible_delayed", "feasible_delayed_time"):
         assert col in trials.column_names
+    for col in ("estimator", "motion", "drag"):
+        assert trials.schema.field(col).type == pa.string()
     d = trials.to_pydict()
+    assert set(d["estimator"]) == {"ls"} and set(d["motion"]) == {"velocity"}
+    assert set(d["drag"]) == {"none"} and set(d["start_delay"]) == {0.067}  # 2 frames, 30 Hz
     assert set(d["throw_index"]) == set(THROWS)
     # Landing point from the grid index: x = -0.7 + 0.1 ix, y = -1 + 0.1 iy (centred).
     np.testing.assert_allclose(d["landing_x"], -0.7 + 0.1 * np.array(d["grid_ix"]), atol=1e-12)
@@ -58,6 +64,11 @@ def test_summary_counts_match_the_trial_table(straight):
         assert row["median_min_distance"] == pytest.approx(
             np.median([d["min_distance"][i] for i in idx]))
         assert row["caught_infeasible"] == 0
+        feas_d = sum(d["feasible_delayed"][i] for i in idx)
+        assert row["feasible_delayed"] == feas_d <= feas
+        peaks = [d["peak_joint_accel"][i] for i in idx if d["peak_joint_accel"][i] is not None]
+        if peaks:
+            assert row["max_peak_joint_accel"] == pytest.approx(max(peaks))
     with open(res.summary.with_suffix(".csv")) as f:
         rows = list(csv.DictReader(f))
     assert [int(r["caught"]) for r in rows] == [r["caught"] for r in summary]

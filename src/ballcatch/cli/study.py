@@ -7,10 +7,9 @@ import sys
 
 from ballcatch.cli.common import UsageError, nonnegative_int
 from ballcatch.study.design import (
-    DEFAULT_LEVELS,
     FACTORS,
     GRID_THROWS,
-    QUICK_LEVELS,
+    PRESETS,
     StudyDesign,
     parse_factors,
 )
@@ -28,7 +27,8 @@ def _positive_int(text: str) -> int:
 
 def register(sub) -> None:
     p = sub.add_parser(
-        "study", help="run the catching study (strategies x noise x rate x pose x limits x grid)",
+        "study", help="run the catching study (strategies x noise x rate x pose x limits x grid x "
+        "estimator x motion x drag)",
         description="Simulate the full factorial of SPEC §9 (320 cells x 315 throws = 100,800 "
         "trials by default) and write every trial, a summary per cell, the feasibility bound, "
         "figures and a self-contained report.html into --out. Finished cells are saved as they "
@@ -38,9 +38,14 @@ def register(sub) -> None:
     p.add_argument("--factors", nargs="+", default=[], metavar="FACTOR=V1,V2",
                    help="restrict factors, e.g. noise=0,0.01 rate=30 strategy=closest-point; "
                         f"factors: {', '.join(FACTORS)}")
-    p.add_argument("--quick", action="store_true",
-                   help="a small subset for a fast look: noise 0 and 0.025 m, 30 and 120 Hz, "
-                        "standard pose, Cyton limits, centred grid (16 cells)")
+    p.add_argument("--preset", default=None, metavar="NAME",
+                   help=f"starting levels: {', '.join(PRESETS)} (default: default). quick: "
+                        "noise 0 and 0.025 m, standard pose, Cyton limits, centred grid (16 "
+                        "cells); compare: fixed-height, closest-point, time-aware x wait, "
+                        "at-once x estimators ls, kf x drag none, tennis (144 cells); control: "
+                        "closest-point, time-aware at once x motions velocity, trapezoid, "
+                        "ruckig (24 cells). --factors overrides them")
+    p.add_argument("--quick", action="store_true", help="alias for --preset quick")
     p.add_argument("--engine", default="local", metavar="ENGINE",
                    help=f"where to run: {', '.join(ENGINES)} (default local)")
     p.add_argument("--address", default=None, metavar="ADDR",
@@ -58,7 +63,13 @@ def register(sub) -> None:
 
 
 def design_from_args(args) -> StudyDesign:
-    base = QUICK_LEVELS if args.quick else DEFAULT_LEVELS
+    preset = getattr(args, "preset", None)
+    if args.quick and preset not in (None, "quick"):
+        raise UsageError(f"--quick is --preset quick; it conflicts with --preset {preset}")
+    preset = "quick" if args.quick else (preset or "default")
+    if preset not in PRESETS:
+        raise UsageError(f"unknown preset {preset!r}; valid: {', '.join(PRESETS)}")
+    base = PRESETS[preset]
     try:
         levels = parse_factors(args.factors, base)
         throws = None if args.throw_stride == 1 else tuple(range(0, GRID_THROWS, args.throw_stride))

@@ -6,7 +6,8 @@ from functools import cache
 
 import numpy as np
 
-from ballcatch.perception.measurement import PerceptionModel
+from ballcatch.estimation import make_estimator
+from ballcatch.perception.measurement import PerceptionModel, frame_steps
 from ballcatch.robot import CYTON_3DOF, CYTON_3DOF_RELAXED, STANDARD_POSE, ArmModel
 from ballcatch.robot import manipulability_pose as _manipulability_pose
 from ballcatch.sim import SimConfig
@@ -49,8 +50,36 @@ def grid_throws(name: str) -> ThrowSet:
         raise ValueError(f"unknown grid {name!r}; valid: {', '.join(GRID_Y_RANGES)}") from None
 
 
-def sim_config(strategy: str, timing: str, rate: float) -> SimConfig:
-    """The simulator configuration shared by one (strategy, timing, rate) group."""
+def drag_of(name: str) -> str | None:
+    """The SimConfig ``drag`` of a drag level: None for ``none``, else the ball preset name."""
+    return None if name in (None, "none") else str(name)
+
+
+def sim_config(strategy: str, timing: str, rate: float, estimator: str = "ls",
+               motion: str = "velocity", drag: str = "none") -> SimConfig:
+    """The simulator configuration shared by one (strategy, timing, rate, estimator,
+    motion, drag) group (``drag`` ``"none"``: the drag-free parabola)."""
     return SimConfig(strategy=strategy, timing=timing,
                      strategy_params=dict(STRATEGY_PARAMS.get(strategy, {})),
+                     estimator=estimator, motion=motion, drag=drag_of(drag),
                      perception=PerceptionModel(rate=float(rate)), arm=STUDY_ARM)
+
+
+@cache
+def min_samples(estimator: str) -> int:
+    """Measurements the estimator needs before its first prediction (the smallest over a
+    wrapper and the estimator it wraps, so the delay below stays a lower bound)."""
+    est = make_estimator(estimator)
+    counts = [getattr(e, "min_samples", None) for e in (est, getattr(est, "inner", None))]
+    counts = [int(c) for c in counts if c is not None]
+    return max(1, min(counts)) if counts else 1
+
+
+def start_delay(estimator: str, rate: float, physics_step: float = 1e-3) -> float:
+    """Perception delay (s): the instant of the frame that completes the estimator's first
+    prediction, (min_samples - 1) frames after release, on the simulator's 1 ms frame grid
+    (least squares: 2 frames = 0.067 s at 30 Hz, 0.017 s at 120 Hz). Before it no
+    prediction exists, so a strategy that acts on predictions cannot have moved the arm."""
+    k = min_samples(estimator) - 1
+    steps = frame_steps(float(rate), (k + 0.5) / float(rate), physics_step)
+    return float(steps[k] * physics_step)

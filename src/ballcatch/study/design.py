@@ -8,8 +8,9 @@ seeds — whatever subset of the factorial a run selects. Trial ``i`` of cell
 ``c`` in a study with seed ``s`` has the noise seed
 ``ballcatch.rng.derive_seed(s, c, i)``: any trial can be re-run alone.
 
-Cells sharing (strategy, timing, rate) share a :class:`~ballcatch.sim.SimConfig`
-and are simulated together in one ``simulate_batch`` call (a *group*).
+Cells sharing (strategy, timing, rate, estimator, motion, drag) share a
+:class:`~ballcatch.sim.SimConfig` and are simulated together in one
+``simulate_batch`` call (a *group*).
 """
 
 from __future__ import annotations
@@ -19,12 +20,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ballcatch.estimation import ESTIMATORS
 from ballcatch.perception.measurement import FRAME_RATES, NOISE_LEVELS
 from ballcatch.rng import derive_seed
+from ballcatch.sim.motion import MOTIONS
 from ballcatch.strategies import STRATEGIES, TIMINGS
+from ballcatch.throws.drag import BALLS
 
-#: Factor names, in cell-id digit order (most significant first).
-FACTORS: tuple[str, ...] = ("strategy", "timing", "rate", "noise", "pose", "limits", "grid")
+#: Factor names, in cell-id digit order (most significant first). The SimConfig-level
+#: factors estimator, motion and drag were appended last, so the older factors keep
+#: their digit order (ids of a design without them only gained a constant multiplier).
+FACTORS: tuple[str, ...] = ("strategy", "timing", "rate", "noise", "pose", "limits", "grid",
+                            "estimator", "motion", "drag")
+
+#: Factors that are part of the SimConfig (with strategy, timing and rate: the group key).
+GROUP_FACTORS: tuple[str, ...] = ("strategy", "timing", "rate", "estimator", "motion", "drag")
+
+#: Levels of the drag factor: the drag-free parabola, then every ball preset.
+DRAG_LEVELS: tuple[str, ...] = ("none", *BALLS)
 
 #: Factors whose levels are numbers (parsed as floats and compared by value).
 NUMERIC_FACTORS = frozenset({"rate", "noise"})
@@ -43,6 +56,9 @@ def valid_levels() -> dict[str, tuple]:
         "pose": ("standard", "manipulability"),
         "limits": ("cyton", "relaxed"),
         "grid": ("centred", "shifted"),
+        "estimator": tuple(ESTIMATORS),
+        "motion": tuple(MOTIONS),
+        "drag": DRAG_LEVELS,
     }
 
 
@@ -55,6 +71,9 @@ DEFAULT_LEVELS: dict[str, tuple] = {
     "pose": ("standard", "manipulability"),
     "limits": ("cyton", "relaxed"),
     "grid": ("centred", "shifted"),
+    "estimator": ("ls",),
+    "motion": ("velocity",),
+    "drag": ("none",),
 }
 
 #: ``--quick``: a small subset for a fast look (16 cells, 5,040 trials).
@@ -64,6 +83,40 @@ QUICK_LEVELS: dict[str, tuple] = {
     "pose": ("standard",),
     "limits": ("cyton",),
     "grid": ("centred",),
+}
+
+#: ``--preset compare`` (issue 8): the newer strategies and estimators, with and without drag.
+#: Timing is a factor of the whole design, so every strategy runs both timings.
+COMPARE_LEVELS: dict[str, tuple] = {
+    **DEFAULT_LEVELS,
+    "strategy": ("fixed-height", "closest-point", "time-aware"),
+    "timing": ("wait", "at-once"),
+    "estimator": ("ls", "kf"),
+    "noise": (0.0, 0.01, 0.025),
+    "rate": (30.0, 120.0),
+    "pose": ("standard",),
+    "limits": ("cyton",),
+    "grid": ("centred",),
+    "drag": ("none", "tennis"),
+}
+
+#: ``--preset control`` (issue 7): how the arm follows the target (velocity vs planners).
+CONTROL_LEVELS: dict[str, tuple] = {
+    **DEFAULT_LEVELS,
+    "strategy": ("closest-point", "time-aware"),
+    "timing": ("at-once",),
+    "motion": ("velocity", "trapezoid", "ruckig"),
+    "noise": (0.0, 0.01),
+    "rate": (30.0, 120.0),
+    "pose": ("standard",),
+    "limits": ("cyton",),
+    "grid": ("centred",),
+}
+
+#: Named starting points for ``ballcatch study --preset`` (``--factors`` still overrides).
+PRESETS: dict[str, dict[str, tuple]] = {
+    "default": DEFAULT_LEVELS, "quick": QUICK_LEVELS, "compare": COMPARE_LEVELS,
+    "control": CONTROL_LEVELS,
 }
 
 
@@ -84,11 +137,14 @@ class Cell:
     pose: str
     limits: str
     grid: str
+    estimator: str = "ls"
+    motion: str = "velocity"
+    drag: str = "none"
 
     @property
-    def group(self) -> tuple[str, str, float]:
-        """The (strategy, timing, rate) key: cells simulated in one batch call."""
-        return (self.strategy, self.timing, self.rate)
+    def group(self) -> tuple:
+        """The (strategy, timing, rate, estimator, motion, drag) key: one batch call."""
+        return tuple(getattr(self, f) for f in GROUP_FACTORS)
 
     def levels(self) -> dict:
         return {f: getattr(self, f) for f in FACTORS}
@@ -173,7 +229,7 @@ class StudyDesign:
         return self.n_cells * len(self.throw_indices)
 
     def groups(self, cells: list[Cell] | None = None) -> dict[tuple, list[Cell]]:
-        """Cells grouped by (strategy, timing, rate), in cell-id order."""
+        """Cells grouped by :data:`GROUP_FACTORS`, in cell-id order."""
         out: dict[tuple, list[Cell]] = {}
         for c in self.cells() if cells is None else cells:
             out.setdefault(c.group, []).append(c)
@@ -185,7 +241,9 @@ class StudyDesign:
 
     @classmethod
     def from_json(cls, d: dict) -> StudyDesign:
-        return cls(levels=tuple((f, tuple(d["levels"][f])) for f in FACTORS), seed=d["seed"],
+        # Manifests written before a factor existed hold its default level.
+        return cls(levels=tuple((f, tuple(d["levels"].get(f, DEFAULT_LEVELS[f])))
+                                for f in FACTORS), seed=d["seed"],
                    throws=None if d.get("throws") is None else tuple(d["throws"]))
 
     def fingerprint(self) -> str:

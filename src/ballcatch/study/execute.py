@@ -15,6 +15,14 @@ from ballcatch.sim import BatchResult, CatchRule, TrialBatch, TrialRecord, simul
 from ballcatch.study.conditions import grid_throws, limit_arm, pose_q, sim_config
 from ballcatch.study.design import GRID_THROWS, Cell, trial_seeds
 
+#: Rough per-trial cost of a motion relative to batched velocity control: the joint
+#: planners run a Python loop per trial (~40-140 ms each).
+MOTION_COST: dict[str, float] = {"velocity": 1.0, "quintic": 10.0, "trapezoid": 20.0,
+                                 "ruckig": 60.0}
+#: Largest task (trials) for a motion whose cost exceeds 1: such groups are split cell by
+#: cell so the local engine's workers share them.
+SLOW_TASK_TRIALS = 1
+
 _MAPPED: tuple[str, ...] = (
     "caught", "catch_time", "min_distance", "min_distance_time", "action_count", "catch_rule",
     "caught_continuous", "caught_frame", "min_distance_continuous", "min_distance_frame",
@@ -31,7 +39,7 @@ RECORD_COLUMNS: tuple[str, ...] = _MAPPED + _COPIED
 
 @dataclass(frozen=True)
 class GroupTask:
-    """Cells sharing (strategy, timing, rate), to be simulated together.
+    """Cells sharing (strategy, timing, rate, estimator, motion, drag), simulated together.
 
     ``throws``: indices into the 315-throw grid (None: all); ``seed``: the study seed.
     """
@@ -42,6 +50,14 @@ class GroupTask:
     cells: tuple[Cell, ...]
     seed: int
     throws: tuple[int, ...] | None = None
+    estimator: str = "ls"
+    motion: str = "velocity"
+    drag: str = "none"
+
+    @property
+    def cost(self) -> float:
+        """Relative run time (for scheduling): trials x rate x the motion's per-trial cost."""
+        return self.n_trials * self.rate * MOTION_COST.get(self.motion, 1.0)
 
     @property
     def throw_indices(self) -> np.ndarray:
@@ -108,7 +124,8 @@ def run_group(task: GroupTask) -> list[tuple[int, dict[str, np.ndarray]]]:
     idx = task.throw_indices
     batches = [cell_batch(c, idx, task.seed) for c in task.cells]
     batch = TrialBatch.concat(batches)
-    result = simulate_batch(sim_config(task.strategy, task.timing, task.rate), batch)
+    cfg = sim_config(task.strategy, task.timing, task.rate, task.estimator, task.motion, task.drag)
+    result = simulate_batch(cfg, batch)
     cols = record_columns(result)
     out = []
     n = len(idx)
@@ -122,19 +139,24 @@ def run_group(task: GroupTask) -> list[tuple[int, dict[str, np.ndarray]]]:
 
 def make_tasks(cells: list[Cell], study_seed: int, throws: tuple[int, ...] | None,
                max_trials: int | None = None) -> list[GroupTask]:
-    """Tasks for ``cells``: one per (strategy, timing, rate) group, split so that no task
-    exceeds ``max_trials`` trials (None: whole groups). Largest (slowest) tasks first."""
+    """Tasks for ``cells``: one per (strategy, timing, rate, estimator, motion, drag) group,
+    split so that no task exceeds ``max_trials`` trials (None: whole groups). Groups of a
+    slow motion (per-trial planner loops) are always split into one-cell tasks so several
+    workers share them. Largest (slowest) tasks first."""
     groups: dict[tuple, list[Cell]] = {}
     for c in sorted(cells, key=lambda c: c.cell_id):
         groups.setdefault(c.group, []).append(c)
     n_throws = GRID_THROWS if throws is None else len(throws)
-    per = None if max_trials is None else max(1, max_trials // n_throws)
     tasks = []
-    for (strategy, timing, rate), members in groups.items():
+    for (strategy, timing, rate, estimator, motion, drag), members in groups.items():
+        limit = max_trials
+        if MOTION_COST.get(motion, 1.0) > 1.0:
+            limit = SLOW_TASK_TRIALS if limit is None else min(limit, SLOW_TASK_TRIALS)
+        per = None if limit is None else max(1, limit // n_throws)
         chunks = [members] if per is None else [members[i:i + per]
                                                  for i in range(0, len(members), per)]
-        tasks.extend(GroupTask(strategy, timing, rate, tuple(ch), study_seed, throws)
-                     for ch in chunks)
-    # 120 Hz costs about twice 30 Hz per trial: schedule the big ones first.
-    tasks.sort(key=lambda t: -t.n_trials * t.rate)
+        tasks.extend(GroupTask(strategy, timing, rate, tuple(ch), study_seed, throws,
+                               estimator, motion, drag) for ch in chunks)
+    # 120 Hz costs about twice 30 Hz per trial, planners far more: the big ones first.
+    tasks.sort(key=lambda t: -t.cost)
     return tasks

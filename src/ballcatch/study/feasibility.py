@@ -23,6 +23,11 @@ every 1 ms sample of every throw at once: no catch the simulator reports can
 be on an infeasible throw or earlier than the earliest time (its joint
 motion stays in ``Q(t)``: speed-limited, clamped to the limits).
 
+The ball path is the one the simulator uses: the parabola, or with a drag
+ball (``config.drag``) the same RK4 table sampled at the 1 ms steps. An
+optional perception delay ``start_delay`` (s) keeps the joints still until
+then: ``s_i(t) = reach_displacement(max(t − delay, 0))``.
+
 Exact minimum over the box. With the ball in cylindrical coordinates
 (ρ, ψ, z) — x = ρ sin ψ, y = −ρ cos ψ — and the arm's signed reach r,
 ‖FK(q) − p‖² = r² + ρ² − 2 r ρ cos(q1 − ψ) + (z_e − z)², linear in
@@ -45,6 +50,7 @@ import numpy as np
 
 from ballcatch.robot.arm import ArmModel
 from ballcatch.sim import SimConfig, TrialBatch, end_times
+from ballcatch.throws.drag import drag_trajectory
 from ballcatch.throws.projectile import position
 
 TWO_PI = 2.0 * np.pi
@@ -162,15 +168,27 @@ class Feasibility:
     end_time: np.ndarray
 
 
+def ball_path(p0: np.ndarray, v: np.ndarray, ts: np.ndarray, cfg: SimConfig) -> np.ndarray:
+    """``(M, T, 3)`` m: the true ball centres of throws ``p0``, ``v`` ``(M, 3)`` at times
+    ``ts`` ``(T,)`` s — the parabola, or the simulator's drag table when ``cfg.drag`` is set."""
+    if cfg.drag is None:
+        m = p0.shape[0]
+        return position(p0[:, None, :], v[:, None, :], np.broadcast_to(ts, (m, ts.size)), cfg.g)
+    table, _ = drag_trajectory(p0, v, ts, cfg.drag, g=cfg.g)  # (T, M, 3)
+    return np.ascontiguousarray(np.swapaxes(table, 0, 1))
+
+
 def feasibility(arm: ArmModel, p0: np.ndarray, v: np.ndarray, q0: np.ndarray,
                 max_speed: np.ndarray, max_accel: np.ndarray | None = None, *,
-                config: SimConfig | None = None) -> Feasibility:
+                config: SimConfig | None = None,
+                start_delay: float | np.ndarray = 0.0) -> Feasibility:
     """The feasibility bound for throws ``p0``, ``v`` ``(M, 3)`` (m, m/s, world).
 
     ``q0`` ``(C, 3)`` rad start poses, ``max_speed`` ``(C, 3)`` rad/s and
     ``max_accel`` ``(C, 3)`` rad/s² (or None) per combination; joint-position
     limits from ``arm``. ``config`` supplies the capture radius, physics step,
-    gravity and ``t_max`` exactly as the simulator uses them.
+    gravity, ``t_max`` and the ball's drag exactly as the simulator uses them.
+    ``start_delay`` scalar or ``(C,)`` s >= 0: the joints may only move after it.
     """
     cfg = config or SimConfig(arm=arm)
     p0 = np.asarray(p0, dtype=float)
@@ -180,6 +198,9 @@ def feasibility(arm: ArmModel, p0: np.ndarray, v: np.ndarray, q0: np.ndarray,
     if max_accel is not None:
         max_accel = np.broadcast_to(np.asarray(max_accel, dtype=float), q0.shape)
     m, n_combo = p0.shape[0], q0.shape[0]
+    delay = np.broadcast_to(np.asarray(start_delay, dtype=float), (n_combo,))
+    if not np.all(np.isfinite(delay) & (delay >= 0)):
+        raise ValueError(f"start_delay must be finite and >= 0 s, got {start_delay!r}")
     dt, R = cfg.physics_step, cfg.capture_radius
     dummy = TrialBatch(p0=p0, v=v, q0=np.zeros((m, 3)), max_speed=np.ones((m, 3)),
                        noise=np.zeros(m), seed=np.zeros(m, np.uint64))
@@ -187,7 +208,7 @@ def feasibility(arm: ArmModel, p0: np.ndarray, v: np.ndarray, q0: np.ndarray,
     end_step = np.floor(t_end / dt + 1e-9).astype(np.int64)
     steps = np.arange(int(end_step.max()) + 1 if m else 0, dtype=np.int64)
     ts = steps * dt
-    ball = position(p0[:, None, :], v[:, None, :], np.broadcast_to(ts, (m, steps.size)), cfg.g)
+    ball = ball_path(p0, v, ts, cfg)
     # Only samples within reach (+ R) of the shoulder can be reached at all.
     d_sh = np.linalg.norm(ball - arm.shoulder, axis=-1)
     cand = (steps[None, :] <= end_step[:, None]) & (d_sh <= arm.reach + R + 1e-6)
@@ -197,7 +218,8 @@ def feasibility(arm: ArmModel, p0: np.ndarray, v: np.ndarray, q0: np.ndarray,
     earliest = np.full((m, n_combo), np.nan)
     path_t = np.full((m, n_combo), np.nan)
     for c in range(n_combo):
-        s = reach_displacement(ts[ik], max_speed[c], None if max_accel is None else max_accel[c])
+        s = reach_displacement(np.maximum(ts[ik] - delay[c], 0.0), max_speed[c],
+                               None if max_accel is None else max_accel[c])
         lo = np.maximum(arm.q_min, np.minimum(q0[c] - s, arm.q_max))
         hi = np.minimum(arm.q_max, np.maximum(q0[c] + s, arm.q_min))
         dist = min_distance_to_box(arm, pts, lo, hi)

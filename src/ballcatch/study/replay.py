@@ -15,6 +15,8 @@ from ballcatch.sim import simulate_trial
 from ballcatch.strategies import Status
 from ballcatch.study.conditions import STUDY_ARM, grid_throws, limit_arm, pose_q, sim_config
 from ballcatch.study.design import format_level
+from ballcatch.study.tables import series_of
+from ballcatch.throws.drag import drag_trajectory
 
 MAX_TRIALS = 8
 
@@ -27,8 +29,8 @@ def select_trials(trials: pa.Table, max_trials: int = MAX_TRIALS) -> list[dict]:
     the closest available levels.
     """
     rows = trials.select(["cell_id", "strategy", "timing", "rate", "noise", "pose", "limits",
-                          "grid", "throw_index", "seed", "caught", "catch_time",
-                          "min_distance", "feasible"]).to_pylist()
+                          "grid", "estimator", "motion", "drag", "throw_index", "seed",
+                          "caught", "catch_time", "min_distance", "feasible"]).to_pylist()
     if not rows:
         return []
 
@@ -38,7 +40,7 @@ def select_trials(trials: pa.Table, max_trials: int = MAX_TRIALS) -> list[dict]:
 
     cond = {}
     for key, wanted in (("pose", "standard"), ("limits", "cyton"), ("grid", "centred"),
-                        ("rate", 30.0)):
+                        ("rate", 30.0), ("drag", "none")):
         cond[key] = prefer(key, wanted)
     noises = sorted({r["noise"] for r in rows}, key=lambda v: abs(v - 0.01))
     cond["noise"] = noises[0]
@@ -46,10 +48,10 @@ def select_trials(trials: pa.Table, max_trials: int = MAX_TRIALS) -> list[dict]:
     picks: list[dict] = []
     combos = []
     for r in sel:
-        if (r["strategy"], r["timing"]) not in combos:
-            combos.append((r["strategy"], r["timing"]))
-    for strategy, timing in combos:
-        mine = [r for r in sel if r["strategy"] == strategy and r["timing"] == timing]
+        if series_of(r) not in combos:
+            combos.append(series_of(r))
+    for key in combos:
+        mine = [r for r in sel if series_of(r) == key]
         caught = sorted((r for r in mine if r["caught"]), key=lambda r: (r["catch_time"],
                                                                          r["throw_index"]))
         if caught:
@@ -69,7 +71,8 @@ def replay_trial(row: dict) -> dict:
     """Re-run one trial (a trial-table row) with logs; the viewer's JSON for it."""
     throws = grid_throws(row["grid"])
     i = int(row["throw_index"])
-    cfg = sim_config(row["strategy"], row["timing"], row["rate"])
+    cfg = sim_config(row["strategy"], row["timing"], row["rate"], row.get("estimator", "ls"),
+                     row.get("motion", "velocity"), row.get("drag", "none"))
     rec = simulate_trial(cfg, throws.p0[i], throws.v[i], q0=pose_q(row["pose"]),
                          max_speed=limit_arm(row["limits"]).max_speed, noise=row["noise"],
                          seed=int(row["seed"]), log=True)
@@ -79,8 +82,17 @@ def replay_trial(row: dict) -> dict:
     catch_ball = None
     if rec.caught:
         t = rec.catch_time
-        catch_ball = _round(throws.p0[i] + throws.v[i] * t - np.array([0, 0, 0.5 * cfg.g]) * t * t)
-    label = (f"{row['strategy']}/{row['timing']}, throw {i} "
+        if cfg.drag is None:
+            catch_ball = _round(throws.p0[i] + throws.v[i] * t
+                                - np.array([0, 0, 0.5 * cfg.g]) * t * t)
+        else:
+            pos, _ = drag_trajectory(throws.p0[i][None], throws.v[i][None], np.array([t]),
+                                     cfg.drag, g=cfg.g)
+            catch_ball = _round(pos[0, 0])
+    extra = "".join(f"/{row[k]}" for k, d in (("estimator", "ls"), ("motion", "velocity"))
+                    if row.get(k, d) != d)
+    drag = "" if row.get("drag", "none") == "none" else f", drag {row['drag']}"
+    label = (f"{row['strategy']}/{row['timing']}{extra}{drag}, throw {i} "
              f"({'caught' if rec.caught else 'missed'}), "
              f"noise {format_level('noise', row['noise'])} m, "
              f"{format_level('rate', row['rate'])} Hz")

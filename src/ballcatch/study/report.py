@@ -16,7 +16,16 @@ import pyarrow as pa
 
 from ballcatch.study import figures
 from ballcatch.study.design import FACTORS, StudyDesign, format_level
-from ballcatch.study.tables import headline
+from ballcatch.study.tables import (
+    CONDITION_FACTORS,
+    headline,
+    motion_table,
+    ranking,
+    series_label,
+    series_list,
+    series_of,
+    varying_series_factors,
+)
 from ballcatch.throws import GRID_Y_RANGES
 
 CSS = """
@@ -40,13 +49,15 @@ def _img(png: bytes, alt: str) -> str:
             f'{base64.b64encode(png).decode("ascii")}">')
 
 
-def _series(summary_rows: list[dict]) -> list[tuple[str, str]]:
-    out = []
-    for r in summary_rows:
-        k = (r["strategy"], r["timing"])
-        if k not in out:
-            out.append(k)
-    return out
+def _series(summary_rows: list[dict]) -> list[tuple]:
+    """The series (strategy, timing, estimator, motion) of the run, in cell-id order."""
+    return series_list(summary_rows)
+
+
+def _labels(summary_rows: list[dict]) -> dict[tuple, str]:
+    """Compact series labels: only the series factors with several levels in the run."""
+    vary = varying_series_factors(summary_rows)
+    return {k: series_label(k, vary) for k in _series(summary_rows)}
 
 
 def _cell_arrays(trials: pa.Table) -> dict[int, dict[str, np.ndarray]]:
@@ -70,11 +81,13 @@ def _cell_arrays(trials: pa.Table) -> dict[int, dict[str, np.ndarray]]:
     return out
 
 
-def _headline_html(summary: pa.Table, limits: str, pose: str, grid: str) -> str:
-    h = headline(summary, limits=limits, pose=pose, grid=grid)
+def _headline_html(summary: pa.Table, limits: str, pose: str, grid: str,
+                   drag: str = "none") -> str:
+    h = headline(summary, limits=limits, pose=pose, grid=grid, drag=drag)
     if not h["rows"]:
-        return (f'<p class="muted">No cells with {limits} limits, {pose} pose, {grid} grid '
-                f"in this run.</p>")
+        return (f'<p class="muted">No cells with {limits} limits, {pose} pose, {grid} grid, '
+                f"drag {drag} in this run.</p>")
+    labels = _labels(summary.to_pylist())
     cols = h["columns"]
     head = "".join(f"<th>{format_level('rate', r)} Hz<br>σ = {format_level('noise', n)} m</th>"
                    for r, n in cols)
@@ -89,16 +102,67 @@ def _headline_html(summary: pa.Table, limits: str, pose: str, grid: str) -> str:
             if c is None:
                 tds.append('<td class="muted">—</td>')
                 continue
-            caught, feas, total = c
+            caught, feas, feas_d, total = c
             eff = f"{100 * caught / feas:.0f}%" if feas else "n/a"
             top = best[j] is not None and caught == best[j] and caught > 0
             cls = ' class="best"' if top else ""
-            tds.append(f"<td{cls}>{caught} / {feas} / {total}<br><span class='small muted'>"
-                       f"{eff} of feasible</span></td>")
-        body.append(f'<tr><th class="l">{html.escape(row["strategy"])}</th>'
-                    f'<th class="l">{html.escape(row["timing"])}</th>{"".join(tds)}</tr>')
-    return (f"<table><tr><th class='l'>strategy</th><th class='l'>timing</th>{head}</tr>"
+            tds.append(f"<td{cls}>{caught} / {feas} / {feas_d} / {total}<br>"
+                       f"<span class='small muted'>{eff} of feasible</span></td>")
+        body.append(f'<tr><th class="l">{html.escape(labels[row["series"]])}</th>'
+                    f'{"".join(tds)}</tr>')
+    return (f"<table><tr><th class='l'>series</th>{head}</tr>"
             f"{''.join(body)}</table>")
+
+
+def _pct(x: float | None) -> str:
+    return "n/a" if x is None else f"{100 * x:.1f}%"
+
+
+def _ranking_html(summary: pa.Table) -> str:
+    """The series ranked by total caught, overall and per (drag, noise, rate)."""
+    rows = summary.to_pylist()
+    labels = _labels(rows)
+    rk = ranking(summary)
+
+    def table(entries: list[dict]) -> str:
+        body = "".join(
+            f"<tr><td>{e['rank']}</td><td class='l'>{html.escape(labels[e['series']])}</td>"
+            f"<td>{e['caught']}</td><td>{e['feasible']}</td><td>{e['feasible_delayed']}</td>"
+            f"<td>{e['trials']}</td><td>{_pct(e['efficiency'])}</td></tr>"
+            for e in entries)
+        return ("<table><tr><th>rank</th><th class='l'>series</th><th>caught</th>"
+                "<th>feasible</th><th>feasible with delay</th><th>total</th>"
+                f"<th>caught / feasible</th></tr>{body}</table>")
+
+    parts = ["<p class='small'>Series ranked by balls caught (summed over the cells of the "
+             "condition; ties broken by caught / feasible).</p>",
+             "<h3>Overall</h3>", f"<div data-ranking='overall'>{table(rk['overall'])}</div>"]
+    for (drag, noise, rate), entries in rk["conditions"]:
+        name = (f"drag {drag}, σ = {format_level('noise', noise)} m, "
+                f"{format_level('rate', rate)} Hz")
+        parts.append(f"<details><summary>{html.escape(name)}</summary>{table(entries)}"
+                     "</details>")
+    return "".join(parts)
+
+
+def _motion_html(trials: pa.Table, summary_rows: list[dict]) -> str:
+    """Per series: caught / feasible and the peak joint acceleration and jerk."""
+    labels = _labels(summary_rows)
+
+    def num(v):
+        return "—" if v is None else f"{v:.1f}"
+
+    body = "".join(
+        f"<tr><td class='l'>{html.escape(labels[e['series']])}</td><td>{e['caught']}</td>"
+        f"<td>{e['feasible']}</td><td>{e['trials']}</td>"
+        f"<td>{num(e['median_peak_joint_accel'])}</td><td>{num(e['max_peak_joint_accel'])}</td>"
+        f"<td>{num(e['median_peak_joint_jerk'])}</td><td>{num(e['max_peak_joint_jerk'])}</td>"
+        "</tr>" for e in motion_table(trials))
+    return ("<p class='small'>Per series, over all its trials: peak joint acceleration "
+            "(rad/s²) and jerk (rad/s³) of each trial, median and max.</p>"
+            "<table><tr><th class='l'>series</th><th>caught</th><th>feasible</th><th>total</th>"
+            "<th>accel median</th><th>accel max</th><th>jerk median</th><th>jerk max</th></tr>"
+            f"{body}</table>")
 
 
 def _swatch(i: int, title: str) -> str:
@@ -106,22 +170,24 @@ def _swatch(i: int, title: str) -> str:
     return f"<span class='swatch' title='{html.escape(title)}' style='background:{colour}'></span>"
 
 
-def _winners_html(summary_rows: list[dict], series: list[tuple[str, str]]) -> str:
+def _winners_html(summary_rows: list[dict], series: list[tuple]) -> str:
     conds = []
     for r in summary_rows:
-        k = (r["pose"], r["limits"], r["grid"])
+        k = (r["pose"], r["limits"], r["grid"], r["drag"])
         if k not in conds:
             conds.append(k)
     cols = sorted({(r["rate"], r["noise"]) for r in summary_rows})
     idx = {s: i for i, s in enumerate(series)}
+    labels = _labels(summary_rows)
     head = "".join(f"<th>{format_level('rate', a)} Hz<br>σ {format_level('noise', b)}</th>"
                    for a, b in cols)
     body = []
-    for pose, lim, grid in conds:
+    for pose, lim, grid, drag in conds:
         tds = []
         for rate, noise in cols:
-            cand = [r for r in summary_rows if (r["pose"], r["limits"], r["grid"], r["rate"],
-                                                r["noise"]) == (pose, lim, grid, rate, noise)]
+            cand = [r for r in summary_rows if (r["pose"], r["limits"], r["grid"], r["drag"],
+                                                r["rate"], r["noise"])
+                    == (pose, lim, grid, drag, rate, noise)]
             if not cand:
                 tds.append('<td class="muted">—</td>')
                 continue
@@ -130,20 +196,22 @@ def _winners_html(summary_rows: list[dict], series: list[tuple[str, str]]) -> st
                 tds.append(f"<td class='l muted'>none caught /{cand[0]['feasible']}</td>")
                 continue
             win = [r for r in cand if r["caught"] == top]
-            sw = "".join(_swatch(idx[(w["strategy"], w["timing"])],
-                                 f"{w['strategy']}/{w['timing']}") for w in win)
+            sw = "".join(_swatch(idx[series_of(w)], labels[series_of(w)]) for w in win)
             tds.append(f"<td class='l'>{sw}{top}/{win[0]['feasible']}</td>")
-        body.append(f"<tr><th class='l'>{pose}, {lim}, {grid}</th>{''.join(tds)}</tr>")
+        body.append(f"<tr><th class='l'>{pose}, {lim}, {grid}, drag {drag}</th>"
+                    f"{''.join(tds)}</tr>")
     legend = " ".join(
         f"<span class='swatch' style='background:{figures.STRATEGY_COLOURS[i % 8]}'></span>"
-        f"{html.escape(s)}/{html.escape(t)}" for i, (s, t) in enumerate(series))
+        f"{html.escape(labels[k])}" for i, k in enumerate(series))
     return (f"<p class='small'>Most balls caught per condition (ties show every winner); "
             f"numbers are caught / feasible. {legend}</p>"
-            f"<table><tr><th class='l'>pose, limits, grid</th>{head}</tr>{''.join(body)}</table>")
+            f"<table><tr><th class='l'>pose, limits, grid, drag</th>{head}</tr>"
+            f"{''.join(body)}</table>")
 
 
 def _summary_html(summary_rows: list[dict]) -> str:
-    keys = ["cell_id", *FACTORS, "trials", "caught", "feasible", "efficiency", "caught_frame",
+    keys = ["cell_id", *FACTORS, "trials", "caught", "feasible", "feasible_delayed",
+            "start_delay", "efficiency", "caught_frame",
             "within_10cm", "median_min_distance", "median_catch_time", "mean_action_count"]
     head = "".join(f"<th>{k.replace('_', ' ')}</th>" for k in keys)
     body = []
@@ -192,78 +260,92 @@ def figure_jobs(design: StudyDesign, summary: pa.Table, trials: pa.Table, feas: 
     """The report's figures as picklable jobs: (section, caption, figures function, args)."""
     rows = summary.to_pylist()
     series = _series(rows)
-    labels = [f"{s}/{t}" for s, t in series]
+    names = _labels(rows)
+    labels = [names[k] for k in series]
     arrays = _cell_arrays(trials)
-    by_levels = {(r["strategy"], r["timing"], r["rate"], r["noise"], r["pose"], r["limits"],
-                  r["grid"]): r for r in rows}
+    by_levels = {(series_of(r), *(r[f] for f in CONDITION_FACTORS)): r for r in rows}
     noises = list(design.level("noise"))
+    drags = design.level("drag")
+
+    def drag_text(drag: str, sep: str = ", ") -> str:
+        return f"{sep}drag {drag}" if len(drags) > 1 else ""
+
+    def cell(k, rate, n, pose, lim, grid, drag):
+        return by_levels.get((k, rate, n, pose, lim, grid, drag))
+
     out: list[tuple[str, str, str, tuple]] = []
-    # Overview: efficiency versus noise, one panel per (pose, limits, grid).
+    # Overview: efficiency versus noise, one panel per (pose, limits, grid, drag).
     panels = []
     for grid in design.level("grid"):
         for pose in design.level("pose"):
             for lim in design.level("limits"):
-                lines = {}
-                for si, (s, t) in enumerate(series):
-                    for rate in design.level("rate"):
-                        eff = []
-                        for n in noises:
-                            r = by_levels.get((s, t, rate, n, pose, lim, grid))
-                            eff.append(None if r is None or r["efficiency"] is None
-                                       else r["efficiency"])
-                        lines[(si, rate)] = eff
-                panels.append({"label": f"{pose} pose, {lim} limits, {grid} grid",
-                               "lines": lines})
+                for drag in drags:
+                    lines = {}
+                    for si, k in enumerate(series):
+                        for rate in design.level("rate"):
+                            eff = []
+                            for n in noises:
+                                r = cell(k, rate, n, pose, lim, grid, drag)
+                                eff.append(None if r is None or r["efficiency"] is None
+                                           else r["efficiency"])
+                            lines[(si, rate)] = eff
+                    panels.append({"label": f"{pose} pose, {lim} limits, {grid} grid"
+                                            f"{drag_text(drag)}", "lines": lines})
     out.append(("overview", "Catch efficiency (caught / feasible) versus noise; solid 30 Hz, "
                 "dashed 120 Hz.",
                 "efficiency_overview", (panels, noises, labels, "Catch efficiency")))
-    # Feasibility maps per grid.
-    fr = feas.to_pylist()
+    # Feasibility maps per grid (the bound without a perception delay).
+    fr = [r for r in feas.to_pylist() if r["start_delay"] == 0.0]
     for grid in design.level("grid"):
         panels = []
         for pose in design.level("pose"):
             for lim in design.level("limits"):
-                sel = [r for r in fr if (r["grid"], r["pose"], r["limits"]) == (grid, pose, lim)]
-                ti = np.array([r["throw_index"] for r in sel])
-                panels.append({"label": f"{pose}, {lim}", "ix": ti // 21, "iy": ti % 21,
-                               "feasible": np.array([r["feasible"] for r in sel]),
-                               "time": np.array([np.nan if r["feasible_time"] is None
-                                                 else r["feasible_time"] for r in sel])})
+                for drag in drags:
+                    sel = [r for r in fr if (r["grid"], r["pose"], r["limits"], r["drag"])
+                           == (grid, pose, lim, drag)]
+                    ti = np.array([r["throw_index"] for r in sel])
+                    panels.append({"label": f"{pose}, {lim}{drag_text(drag)}",
+                                   "ix": ti // 21, "iy": ti % 21,
+                                   "feasible": np.array([r["feasible"] for r in sel]),
+                                   "time": np.array([np.nan if r["feasible_time"] is None
+                                                     else r["feasible_time"] for r in sel])})
         out.append(("feasibility", f"Feasibility bound, {grid} grid: earliest possible catch "
                     "time per landing point; grey = no motion within the limits can catch it.",
                     "feasibility_maps", (panels, f"Feasibility, {grid} grid",
                                          GRID_Y_RANGES[grid])))
-    # Landing-grid maps and histograms per (rate, pose, limits, grid).
+    # Landing-grid maps and histograms per (rate, pose, limits, grid, drag).
     for grid in design.level("grid"):
         for pose in design.level("pose"):
             for lim in design.level("limits"):
-                for rate in design.level("rate"):
-                    cond = (f"{format_level('rate', rate)} Hz, {pose} pose, {lim} limits, "
-                            f"{grid} grid")
-                    mp, hp = [], []
-                    for s, t in series:
+                for drag in drags:
+                    for rate in design.level("rate"):
+                        cond = (f"{format_level('rate', rate)} Hz, {pose} pose, {lim} limits, "
+                                f"{grid} grid{drag_text(drag)}")
+                        mp, hp = [], []
+                        for k in series:
+                            for n in noises:
+                                r = cell(k, rate, n, pose, lim, grid, drag)
+                                if r is None:
+                                    mp.append(None)
+                                    continue
+                                a = arrays[r["cell_id"]]
+                                mp.append({**a, "label": f"{r['caught']} caught / "
+                                           f"{r['feasible']} feasible"})
                         for n in noises:
-                            r = by_levels.get((s, t, rate, n, pose, lim, grid))
-                            if r is None:
-                                mp.append(None)
-                                continue
-                            a = arrays[r["cell_id"]]
-                            mp.append({**a, "label": f"{r['caught']} caught / "
-                                       f"{r['feasible']} feasible"})
-                    for n in noises:
-                        counts = []
-                        for s, t in series:
-                            r = by_levels.get((s, t, rate, n, pose, lim, grid))
-                            a = arrays.get(r["cell_id"]) if r else None
-                            counts.append(np.zeros(figures.N_BINS + 2) if a is None else
-                                          figures.histogram_counts(a["caught"], a["min_distance"]))
-                        hp.append({"label": f"σ = {format_level('noise', n)} m",
-                                   "counts": counts})
-                    out.append(("maps", cond, "landing_maps", (
-                        mp, labels, [f"σ = {format_level('noise', n)} m" for n in noises],
-                        f"Landing grid: {cond}", GRID_Y_RANGES[grid])))
-                    out.append(("histograms", cond, "histograms", (
-                        hp, labels, f"Caught and closest approach: {cond}")))
+                            counts = []
+                            for k in series:
+                                r = cell(k, rate, n, pose, lim, grid, drag)
+                                a = arrays.get(r["cell_id"]) if r else None
+                                counts.append(np.zeros(figures.N_BINS + 2) if a is None else
+                                              figures.histogram_counts(a["caught"],
+                                                                       a["min_distance"]))
+                            hp.append({"label": f"σ = {format_level('noise', n)} m",
+                                       "counts": counts})
+                        out.append(("maps", cond, "landing_maps", (
+                            mp, labels, [f"σ = {format_level('noise', n)} m" for n in noises],
+                            f"Landing grid: {cond}", GRID_Y_RANGES[grid])))
+                        out.append(("histograms", cond, "histograms", (
+                            hp, labels, f"Caught and closest approach: {cond}")))
     return out
 
 
@@ -290,17 +372,28 @@ def build_report(design: StudyDesign, summary: pa.Table, trials: pa.Table, feas:
         + "; ".join(f"{f} = {', '.join(format_level(f, v) for v in design.level(f))}"
                     for f in FACTORS)
         + f". {html.escape(info.get('timing_text', ''))}</p>",
-        "<p class='small'>Each entry is <b>caught / feasible / total</b>: balls caught, throws "
-        "that some motion within the joint speed and position limits could catch at all "
-        "(the feasibility bound, below), and throws. Catch rule: the ball centre within "
+        "<p class='small'>Each entry is <b>caught / feasible / feasible with delay / total</b>: "
+        "balls caught, throws that some motion within the joint speed and position limits "
+        "could catch at all (the feasibility bound, below), the same with the joints held "
+        "until the estimator's first prediction (e.g. 2 frames for least squares: 67 ms at "
+        "30 Hz, 17 ms at 120 Hz), and throws. Catch rule: the ball centre within "
         f"{info.get('capture_radius', 0.01):g} m of the end-effector at some 1 ms step.</p>",
-        f"<h2>Headline: Cyton limits ({pose} pose, {grid} grid)</h2>",
-        _headline_html(summary, "cyton", pose, grid),
-        f"<h2>Relaxed limits (speed × {info.get('relaxed_factor', 4):g}; {pose} pose, "
-        f"{grid} grid)</h2>",
-        _headline_html(summary, "relaxed", pose, grid),
-        "<h2>Who wins where</h2>", _winners_html(rows, _series(rows)),
     ]
+    drags = design.level("drag")
+    for drag in drags:
+        dtxt = f", drag {drag}" if len(drags) > 1 else ""
+        if "cyton" in design.level("limits"):
+            parts += [f"<h2>Headline: Cyton limits ({pose} pose, {grid} grid{dtxt})</h2>",
+                      _headline_html(summary, "cyton", pose, grid, drag)]
+        if "relaxed" in design.level("limits"):
+            parts += [f"<h2>Relaxed limits (speed × {info.get('relaxed_factor', 4):g}; "
+                      f"{pose} pose, {grid} grid{dtxt})</h2>",
+                      _headline_html(summary, "relaxed", pose, grid, drag)]
+    parts += ["<h2>Who wins where</h2>", _winners_html(rows, _series(rows))]
+    if len(_series(rows)) > 1:
+        parts += ["<h2>Ranking</h2>", _ranking_html(summary)]
+    if len(design.level("motion")) > 1 or any(m != "velocity" for m in design.level("motion")):
+        parts += ["<h2>Motion: smoothness</h2>", _motion_html(trials, rows)]
     sections = {"overview": "Efficiency overview", "feasibility": "Feasibility bound",
                 "maps": "Landing-grid maps", "histograms": "Histograms per noise level"}
     notes = {
