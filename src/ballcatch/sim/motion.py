@@ -58,7 +58,6 @@ class PlannerMotion:
             active: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Step ``steps`` times; returns joint positions ``(steps + 1, N, 3)`` (the start first),
         and the final velocity and acceleration ``(N, 3)``. Inactive trials stay put."""
-        n = q.shape[0]
         out = np.repeat(q[None], steps + 1, axis=0)
         qd, qdd = qd.copy(), qdd.copy()
         for i in np.nonzero(active)[0]:
@@ -75,5 +74,4 @@ class PlannerMotion:
                     self.limit_hits[i] += 1
                 out[m + 1, i] = qi
             qd[i], qdd[i] = vi, ai
-        del n
         return out, qd, qdd

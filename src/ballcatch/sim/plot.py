@@ -12,8 +12,8 @@ from ballcatch.robot.arm import ArmModel
 from ballcatch.robot.kinematics import forward
 from ballcatch.sim.config import SimConfig
 from ballcatch.sim.trial import TrialRecord
-from ballcatch.throws.grid import ThrowSet
 from ballcatch.throws.drag import drag_trajectory
+from ballcatch.throws.grid import ThrowSet
 from ballcatch.throws.projectile import position
 
 
@@ -58,7 +58,7 @@ def plot_trial(rec: TrialRecord, config: SimConfig, throw: ThrowSet, path: str) 
     cmap = plt.get_cmap("viridis")
     frames = np.nonzero(logs["pred_ok"])[0]
     show = frames[:: max(1, len(frames) // 8)] if frames.size else frames
-    for ax, (a, b, xl, yl, title) in zip(axes[:2], views):
+    for ax, (a, b, xl, yl, title) in zip(axes[:2], views, strict=True):
         ax.plot(ball[:, a], ball[:, b], color="0.3", lw=1.5, label="ball (truth)")
         m = logs["valid"]
         ax.plot(logs["measured"][m, a], logs["measured"][m, b], ".", ms=3, color="tab:orange",
