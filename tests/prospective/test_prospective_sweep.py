@@ -124,14 +124,16 @@ def test_cli_sweep_bad_arguments(capsys):
     assert exc.value.code == 2
 
 
-class TestRay:
-    @pytest.fixture(scope="class")
-    def ray_instance(self):
-        import ray  # in the test extra: a missing Ray fails here, it is never skipped
+@pytest.fixture(scope="class")
+def ray_instance():
+    import ray  # in the test extra: a missing Ray fails here, it is never skipped
 
-        ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR", log_to_driver=False)
-        yield ray
-        ray.shutdown()
+    ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR", log_to_driver=False)
+    yield ray
+    ray.shutdown()
+
+
+class TestRay:
 
     def test_ray_equals_local(self, ray_instance, local):
         remote = run_sweep("ray", shards=3)
