@@ -26,6 +26,8 @@ ESTIMATORS: dict[str, Callable[[], Estimator]] = {
     "ekf-drag": lambda: DragFilter("tennis"),
     "ekf-drag-k": lambda: DragFilter("tennis", estimate_k=True),
     "ekf-drag-foam": lambda: DragFilter("foam"),
+    # Starts from the first 3-sample fit, as least squares does (one frame earlier).
+    "ekf-drag-s3": lambda: DragFilter("tennis", min_samples=3),
     "ls+gate": lambda: Gated(LeastSquares()),
     "ls-g+gate": lambda: Gated(LeastSquares(g_known=True)),
     "rls+gate": lambda: RecursiveLeastSquares(gate=True),

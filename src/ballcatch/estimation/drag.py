@@ -224,7 +224,9 @@ class DragFilter:
         self.dim = 7 if estimate_k else 6
         preset = next((name for name, m in BALLS.items() if m == self.model), "custom")
         self.name = ("ekf-drag-k" if estimate_k else "ekf-drag") + (
-            "" if preset == "tennis" else f"-{preset}") + ("+gate" if self.gate is not None else "")
+            "" if preset == "tennis" else f"-{preset}") + (
+            "" if self.min_samples == 4 else f"-s{self.min_samples}") + (
+            "+gate" if self.gate is not None else "")
         self.reset(1)
 
     # -- state ---------------------------------------------------------------------------
