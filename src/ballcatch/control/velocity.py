@@ -60,14 +60,14 @@ class VelocityController:
             w = np.abs(det_jacobian(arm, q))
             near = w < self.w_threshold
             k2 = np.where(near, (self.damping * (1.0 - w / self.w_threshold)) ** 2, 0.0)
-        a = jjt(j)
-        a = a + k2[..., None, None] * np.eye(3)
-        dls = tmatvec(j, solve_sym(np.where((k2 > 0)[..., None, None], a, np.eye(3)), ee_velocity))
         if self.method == "dls":
-            return dls
+            return _damped(j, k2, ee_velocity)
         with np.errstate(invalid="ignore", over="ignore"):
-            exact = matvec(inverse_jacobian(arm, q), ee_velocity)
-        return np.where((k2 > 0)[..., None], dls, exact)
+            qd = matvec(inverse_jacobian(arm, q), ee_velocity)
+        damped = k2 > 0  # only the near-singular rows need the damped solve
+        if damped.any():
+            qd[damped] = _damped(j[damped], k2[damped], ee_velocity[damped])
+        return qd
 
     def command(self, arm: ArmModel, q: np.ndarray, target: np.ndarray, move: np.ndarray,
                 dt: float, max_speed: np.ndarray) -> np.ndarray:
@@ -81,6 +81,12 @@ class VelocityController:
         qd = np.where(np.isfinite(qd), qd, 0.0)
         qd = limit_speed(qd, max_speed)
         return np.where(move[..., None], qd, 0.0)
+
+
+def _damped(j: np.ndarray, k2: np.ndarray, ee_velocity: np.ndarray) -> np.ndarray:
+    """Damped least squares J^T (J J^T + k² I)^-1 v for rows ``(..., 3, 3)``, ``k2`` ``(...)``."""
+    a = jjt(j) + k2[..., None, None] * np.eye(3)
+    return tmatvec(j, solve_sym(a, ee_velocity))
 
 
 def joint_command(q: np.ndarray, q_goal: np.ndarray, move: np.ndarray, dt: float,

@@ -83,3 +83,27 @@ class Estimator(Protocol):
     @property
     def n_rejected(self) -> np.ndarray:
         """``(N,)`` non-finite samples ignored so far."""
+
+
+class SampleCounters:
+    """Per-trial sample bookkeeping shared by the estimators: used, rejected, gated."""
+
+    def _reset_counters(self, n: int) -> None:
+        self._n = np.zeros(n, dtype=np.int64)
+        self._rejected = np.zeros(n, dtype=np.int64)
+        self._gated = np.zeros(n, dtype=np.int64)
+
+    @property
+    def n_samples(self) -> np.ndarray:
+        """``(N,)`` samples used so far."""
+        return self._n
+
+    @property
+    def n_rejected(self) -> np.ndarray:
+        """``(N,)`` non-finite (or out-of-order) samples ignored so far."""
+        return self._rejected
+
+    @property
+    def n_gated(self) -> np.ndarray:
+        """``(N,)`` samples refused by the gate so far."""
+        return self._gated

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ballcatch.estimation.base import Prediction
+from ballcatch.estimation.base import Prediction, SampleCounters
 from ballcatch.estimation.gating import GateThreshold, gate_probability
 from ballcatch.estimation.initial_fit import PowerSums, solve_hankel3
 from ballcatch.estimation.kalman import PROCESS_NOISE, SIGMA_FLOOR
@@ -165,7 +165,7 @@ def _inv3_sym(S: np.ndarray) -> np.ndarray:
                      np.stack((c02, c12, c22), -1)), -2) / det[:, None, None]
 
 
-class DragFilter:
+class DragFilter(SampleCounters):
     """Batched EKF with quadratic drag; prediction as a local quadratic (module docstring).
 
     ``ball``: preset name or :class:`DragModel` giving k (fixed, or the prior
@@ -238,22 +238,7 @@ class DragFilter:
         self._P = np.zeros((n, self.dim, self.dim))
         self._r = np.zeros(n)
         self._r_dof = np.zeros(n)
-        self._n = np.zeros(n, dtype=np.int64)
-        self._rejected = np.zeros(n, dtype=np.int64)
-        self._gated = np.zeros(n, dtype=np.int64)
-
-    @property
-    def n_samples(self) -> np.ndarray:
-        return self._n
-
-    @property
-    def n_rejected(self) -> np.ndarray:
-        return self._rejected
-
-    @property
-    def n_gated(self) -> np.ndarray:
-        """``(N,)`` samples refused by the gate so far."""
-        return self._gated
+        self._reset_counters(n)
 
     @property
     def k(self) -> np.ndarray:

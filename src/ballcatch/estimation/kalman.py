@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ballcatch.estimation.base import Prediction
+from ballcatch.estimation.base import Prediction, SampleCounters
 from ballcatch.estimation.gating import GateThreshold, gate_probability, mahalanobis2_diag
 from ballcatch.estimation.initial_fit import PowerSums
 from ballcatch.throws.projectile import G
@@ -46,7 +46,7 @@ PROCESS_NOISE = 1e-3
 SIGMA_FLOOR = 1e-4
 
 
-class KalmanFilter:
+class KalmanFilter(SampleCounters):
     """Batched constant-gravity Kalman filter on (p, v), started from a least-squares fit.
 
     ``sigma`` (m): per-axis measurement noise, or None to estimate it from the
@@ -88,23 +88,8 @@ class KalmanFilter:
         self._pvv = np.zeros((n, 3))
         self._r = np.zeros(n)
         self._r_dof = np.zeros(n)
-        self._n = np.zeros(n, dtype=np.int64)
-        self._rejected = np.zeros(n, dtype=np.int64)
-        self._gated = np.zeros(n, dtype=np.int64)
+        self._reset_counters(n)
         self._gz = np.array([0.0, 0.0, self.g])
-
-    @property
-    def n_samples(self) -> np.ndarray:
-        return self._n
-
-    @property
-    def n_rejected(self) -> np.ndarray:
-        return self._rejected
-
-    @property
-    def n_gated(self) -> np.ndarray:
-        """``(N,)`` samples refused by the gate so far."""
-        return self._gated
 
     def noise_variance(self) -> tuple[np.ndarray, np.ndarray | None]:
         """Measurement variance r ``(N,)`` m² and its dof ``(N,)`` (None when sigma is given)."""

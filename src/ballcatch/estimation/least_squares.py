@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ballcatch.estimation.base import Prediction
+from ballcatch.estimation.base import Prediction, SampleCounters
 from ballcatch.estimation.initial_fit import solve_hankel3
 from ballcatch.throws.projectile import G
 
@@ -24,7 +24,7 @@ def _solve2(s0, s1, s2, b0, b1):
     return (b0 * s2 - b1 * s1) / d, (s0 * b1 - s1 * b0) / d, ok, d
 
 
-class LeastSquares:
+class LeastSquares(SampleCounters):
     """Batched least-squares fit of the ballistic polynomial (degree 1, 1, 2).
 
     ``g_known``: fit z with the gravity term fixed (g in m/s², along -z).
@@ -42,20 +42,11 @@ class LeastSquares:
         self.reset(1)
 
     def reset(self, n: int) -> None:
-        self._n = np.zeros(n, dtype=np.int64)
-        self._rejected = np.zeros(n, dtype=np.int64)
+        self._reset_counters(n)
         self._t0 = np.zeros(n)
         self._s = np.zeros((5, n))  # sums of tau**k, k = 0..4
         self._b = np.zeros((3, 3, n))  # [axis, k] sums of p_axis * tau**k
         self._pp = np.zeros((3, n))  # sums of p_axis**2 (for residuals)
-
-    @property
-    def n_samples(self) -> np.ndarray:
-        return self._n
-
-    @property
-    def n_rejected(self) -> np.ndarray:
-        return self._rejected
 
     def update(self, t: np.ndarray, p: np.ndarray, valid: np.ndarray) -> None:
         t = np.asarray(t, dtype=float)

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ballcatch.estimation.base import Prediction
+from ballcatch.estimation.base import Prediction, SampleCounters
 from ballcatch.estimation.gating import (
     VARIANCE_FLOOR,
     GateThreshold,
@@ -35,7 +35,7 @@ from ballcatch.estimation.initial_fit import PowerSums, axis_degrees
 from ballcatch.throws.projectile import G
 
 
-class RecursiveLeastSquares:
+class RecursiveLeastSquares(SampleCounters):
     """Batched recursive least squares.
 
     ``forgetting``: lambda in (0, 1] per sample. ``g_known``: fix the z
@@ -73,23 +73,8 @@ class RecursiveLeastSquares:
         self._J = np.zeros((n, 3))
         self._weight = np.zeros(n)
         self._t0 = np.zeros(n)
-        self._n = np.zeros(n, dtype=np.int64)
-        self._rejected = np.zeros(n, dtype=np.int64)
-        self._gated = np.zeros(n, dtype=np.int64)
+        self._reset_counters(n)
         self._mask = np.array([[1.0, 1.0, float(d >= 2)] for d in self.degrees])  # (3 axes, 3)
-
-    @property
-    def n_samples(self) -> np.ndarray:
-        return self._n
-
-    @property
-    def n_rejected(self) -> np.ndarray:
-        return self._rejected
-
-    @property
-    def n_gated(self) -> np.ndarray:
-        """``(N,)`` samples refused by the gate so far."""
-        return self._gated
 
     def noise_variance(self) -> tuple[np.ndarray, np.ndarray]:
         """Per-axis residual variance ``(N, 3)`` m² and its degrees of freedom ``(N, 3)``."""
