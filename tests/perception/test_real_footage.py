@@ -54,11 +54,14 @@ def test_thrown_ball_found_through_motion_blur(real_footage):
 def test_hand_held_ball_found_despite_fingers(real_footage):
     s, dets, labels = _run(real_footage, "ball_hand", tracker=True)
     assert s.ball_frames == 35 and s.none_frames == 6
-    assert s.found >= 33 and s.median_error_px < 4.0
+    assert s.found >= 33 and s.false_detections == 0 and s.median_error_px < 4.0
     # no detection at all on the ball-free frames
     assert all(not dets[i] for i, lab in labels.items() if lab["status"] == "none")
-    # the one frame not within the label's circle is a ball cut by the image edge, flagged
+    # the frames not found are balls cut by the image edge: no detection at all (the fitted
+    # centre lies outside the image, e.g. frame 825) or one flagged edge_clipped
     missed = [i for i, lab in labels.items() if lab["status"] == "ball" and (
         not dets[i] or np.hypot(dets[i][0].pixel[0] - lab["u"], dets[i][0].pixel[1] - lab["v"])
         > max(lab["r"], 8))]
-    assert all(dets[i] and "edge_clipped" in dets[i][0].flags for i in missed)
+    assert all(not dets[i] or "edge_clipped" in dets[i][0].flags for i in missed)
+    assert all(min(lab["u"], 639 - lab["u"], lab["v"], 479 - lab["v"]) < 1.5 * lab["r"]
+               for i, lab in labels.items() if i in missed)

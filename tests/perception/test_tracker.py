@@ -99,6 +99,25 @@ def test_score_terms_and_validation():
         ScoreParams(min_score=float("nan"))
 
 
+def _ball_frame(centre, r=25, size=(480, 640)):
+    """A grey frame with a saturated blue disc (the ``blue`` preset's colour) at ``centre``."""
+    bgr = np.full((*size, 3), 128, np.uint8)
+    bgr[_disc_mask(size, centre, r) > 0] = (200, 120, 60)
+    return bgr
+
+
+def test_ball_whose_centre_is_out_of_view_is_not_reported():
+    # 20 px of a 50 px ball in view at the right edge: the fitted centre lies 5 px outside
+    outside, inside = _ball_frame((644.0, 240.0)), _ball_frame((630.0, 240.0))
+    assert TrackerDetector().start().detect(outside, None, CAM, 0.0) == []
+    got = TrackerDetector().start().detect(inside, None, CAM, 0.0)
+    assert len(got) == 1 and "edge_clipped" in got[0].flags and got[0].pixel[0] < 639.0
+    kept = TrackerDetector(max_outside_px=50).start().detect(outside, None, CAM, 0.0)
+    assert len(kept) == 1 and 641.0 < kept[0].pixel[0] < 647.0
+    with pytest.raises(ValueError, match="max_outside_px"):
+        TrackerDetector(max_outside_px=float("nan"))
+
+
 def test_track_prediction_is_constant_acceleration():
     tr = TrackerDetector().start()
     g = 900.0  # px/s^2

@@ -7,7 +7,9 @@ Per frame (``detect`` is called in time order; ``time`` in s):
    search region once a track exists, the whole frame otherwise), then closing
    and opening; blobs of at least ``min_area`` px;
 2. each blob -> the ball's centre and radius (:mod:`ball_geometry`: circle fit
-   for a round blob, centroid of a streak), flags, the five score terms;
+   for a round blob, centroid of a streak), flags, the five score terms; a blob whose
+   fitted centre lies more than ``max_outside_px`` outside the image (a ball mostly out
+   of view, its centre extrapolated from a short arc) is not a candidate;
 3. the best candidate with score >= ``min_score`` extends the track; range from
    the apparent size (``D = R sqrt(1 + (f/r)^2)``) gives the 3-D point when there
    is no depth;
@@ -77,6 +79,7 @@ class TrackerDetector:
     history: int = 6
     confirm: int = 2
     max_candidates: int = 8
+    max_outside_px: float = 0.0
     score: ScoreParams = field(default_factory=ScoreParams)
     geometry: GeometryParams = field(default_factory=GeometryParams)
     motion: MotionParams = field(default_factory=MotionParams)
@@ -89,6 +92,8 @@ class TrackerDetector:
             raise ValueError(f"exposure must be in [0, 1] s, got {self.exposure!r}")
         if not (math.isfinite(self.gate_px) and 0 < self.gate_px < 1e5):
             raise ValueError(f"gate must be in (0, 1e5) px, got {self.gate_px!r}")
+        if not (math.isfinite(self.max_outside_px) and self.max_outside_px >= 0):
+            raise ValueError(f"max_outside_px must be >= 0 px, got {self.max_outside_px!r}")
         if not (0 <= self.min_area < 1e8):
             raise ValueError(f"min_area must be in [0, 1e8) px, got {self.min_area!r}")
         if self.max_missed < 0 or self.history < 1 or not 1 <= self.confirm <= self.history:
@@ -159,6 +164,14 @@ class Tracker:
         return (max(0, int(pred[0] - half)), max(0, int(pred[1] - half)),
                 min(W, int(pred[0] + half) + 1), min(H, int(pred[1] + half) + 1))
 
+    def _outside(self, centre: tuple[float, float], shape: tuple[int, int]) -> bool:
+        """Whether a fitted centre ``(u, v)`` px lies more than ``max_outside_px`` outside the
+        image ``(H, W)``: the ball is mostly out of view and its centre an extrapolation of a
+        short arc of outline, so it is not reported (a miss rather than a misplaced ball)."""
+        H, W = shape
+        m = self.p.max_outside_px
+        return not (-m <= centre[0] <= W - 1 + m and -m <= centre[1] <= H - 1 + m)
+
     # -- per frame ----------------------------------------------------------------------
     def detect(self, bgr: np.ndarray, depth_m: np.ndarray | None, camera: Camera,
                time: float | None = None) -> list[Detection]:
@@ -214,7 +227,7 @@ class Tracker:
         dist = None if pred is None else math.hypot(shape.centre[0] - pred[0],
                                                     shape.centre[1] - pred[1])
         terms["track"] = sp.track_term(dist, pred[2] if pred else 1.0)
-        if terms["size"] == 0.0:
+        if terms["size"] == 0.0 or self._outside(shape.centre, colour.shape):
             return None
         flags = tuple(f for f, on in (("edge_clipped", shape.edge_clipped),
                                       ("occluded", shape.occluded),
