@@ -21,7 +21,7 @@ from ballcatch.sim import (
     simulate_trial,
 )
 from ballcatch.study.conditions import grid_throws, limit_arm, pose_q, sim_config
-from ballcatch.study.design import trial_seeds
+from ballcatch.study.design import condition_id, trial_seeds
 
 
 def _mixed_batch(rng: np.random.Generator, n: int, seed: int):
@@ -72,7 +72,7 @@ def test_study_table_row_is_the_record_of_the_trial_rerun_alone(small_study):
     for row in picks:
         throws = grid_throws(row["grid"])
         i = row["throw_index"]
-        assert row["seed"] == int(trial_seeds(7, row["cell_id"], np.array([i]))[0])
+        assert row["seed"] == int(trial_seeds(7, condition_id(row), np.array([i]))[0])
         rec = simulate_trial(sim_config(row["strategy"], row["timing"], row["rate"]),
                              throws.p0[i], throws.v[i], q0=pose_q(row["pose"]),
                              max_speed=limit_arm(row["limits"]).max_speed, noise=row["noise"],

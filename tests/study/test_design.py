@@ -197,8 +197,8 @@ def test_world_factor_defaults_to_kinematic_and_keeps_the_ids():
     # hash without "world"); the MuJoCo twin has its own id but draws its trial seeds from
     # the kinematic twin's, so both worlds see the same noise per throw
     levels = {f: getattr(kin[0], f) for f in FACTORS if f != "world"}
-    assert kin[0].cell_id == cell_id(levels) == kin[0].seed_id
-    assert phys[0].cell_id != kin[0].cell_id and phys[0].seed_id == kin[0].cell_id
+    assert kin[0].cell_id == cell_id(levels)
+    assert phys[0].cell_id != kin[0].cell_id and phys[0].seed_id == kin[0].seed_id
     from ballcatch.study.execute import cell_batch
 
     idx = np.arange(5)

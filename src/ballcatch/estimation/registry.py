@@ -72,6 +72,8 @@ _FACTORIES: dict[str, Callable[..., Estimator]] = {
     "rls-g": partial(RecursiveLeastSquares, g_known=True),
     "rls-f0.98": partial(RecursiveLeastSquares, forgetting=0.98),
     "kf": KalmanFilter,
+    # No process noise: the drag-free model is exact, so q only costs accuracy (issue 15).
+    "kf-q0": _named(partial(KalmanFilter, process_noise=0.0), "kf-q0"),
     "ekf-drag": partial(DragFilter, "tennis"),
     "ekf-drag-k": partial(DragFilter, "tennis", estimate_k=True),
     "ekf-drag-foam": partial(DragFilter, "foam"),

@@ -57,6 +57,24 @@ def drag_of(name: str) -> str | None:
     return None if name in (None, "none") else str(name)
 
 
+#: The study's estimator level resolved per condition (:func:`cell_estimator`).
+BY_CONDITION = "by-condition"
+
+
+def cell_estimator(estimator: str, noise: float, drag: str = "none") -> str:
+    """The registered estimator a cell runs. Any name but :data:`BY_CONDITION` is itself;
+    ``by-condition`` is the rule of docs/interception.md: with drag the drag-aware bank
+    ``auto``; without drag least squares (``ls``) noise-free — exact, and first to predict
+    (3 samples) — and under noise the Kalman filter without process noise (``kf-q0``: the
+    drag-free model is exact, its recursive update weighs every sample, its covariance is
+    meaningful from the first 4-sample fit on)."""
+    if estimator != BY_CONDITION:
+        return estimator
+    if drag not in (None, "none"):
+        return "auto"
+    return "ls" if float(noise) == 0.0 else "kf-q0"
+
+
 def sim_config(strategy: str, timing: str, rate: float, estimator: str = "ls",
                motion: str = "velocity", drag: str = "none") -> SimConfig:
     """The simulator configuration shared by one (strategy, timing, rate, estimator,
@@ -98,8 +116,8 @@ def cell_meaning(cell, throw_indices: np.ndarray) -> dict:
     what a saved cell file is checked against on ``--resume``. A MuJoCo cell adds its
     physics world's numbers (``physics``).
     """
-    cfg = sim_config(cell.strategy, cell.timing, cell.rate, cell.estimator, cell.motion,
-                     cell.drag)
+    cfg = sim_config(cell.strategy, cell.timing, cell.rate,
+                     cell_estimator(cell.estimator, cell.noise, cell.drag), cell.motion, cell.drag)
     arm = limit_arm(cell.limits)
     throws = grid_throws(cell.grid)
     idx = np.asarray(throw_indices, dtype=np.int64)

@@ -6,8 +6,11 @@ and level values, :func:`cell_id`), never a position in a registry: registering
 a new strategy or estimator, or selecting another subset of the factorial,
 leaves every cell's id — and its trials' seeds — unchanged. Trial ``i`` of cell
 ``c`` in a study with seed ``s`` has the noise seed
-``ballcatch.rng.derive_seed(s, c, i)``: any trial can be re-run alone (a MuJoCo-world
-cell uses its kinematic twin's id here, :attr:`Cell.seed_id`: same throws, same noise).
+``ballcatch.rng.derive_seed(s, k, i)`` with ``k`` = :attr:`Cell.seed_id`, the hash of the
+cell's *condition* only (:data:`CONDITION_FACTORS`: what changes the measurements — rate,
+noise, grid, drag; not strategy, timing, estimator, motion, pose, limits or world): every
+series measured in the same condition sees the same noise per throw (common random
+numbers), and any trial can be re-run alone from its recorded seed.
 Cells are *ordered* (tables, reports) by their position in the factorial over the
 valid levels (:attr:`Cell.order`), which is display only.
 
@@ -29,6 +32,7 @@ from ballcatch.perception.measurement import FRAME_RATES, NOISE_LEVELS
 from ballcatch.rng import derive_seed
 from ballcatch.sim.motion import MOTIONS
 from ballcatch.strategies import STRATEGIES, TIMINGS
+from ballcatch.study.conditions import BY_CONDITION
 from ballcatch.throws.drag import BALLS
 
 #: Factor names, in display order (most significant first).
@@ -38,6 +42,11 @@ FACTORS: tuple[str, ...] = ("strategy", "timing", "rate", "noise", "pose", "limi
 #: Factors that are part of the SimConfig (with strategy, timing and rate: the group key).
 GROUP_FACTORS: tuple[str, ...] = ("strategy", "timing", "rate", "estimator", "motion", "drag",
                                   "world")
+
+#: Factors that change what the camera measures (the *condition*): a trial's noise seed
+#: derives from these levels only (:func:`condition_id`), so strategies, estimators,
+#: timings, motions, poses, limits and worlds compared in one condition get the same draws.
+CONDITION_FACTORS: tuple[str, ...] = ("rate", "noise", "grid", "drag")
 
 #: Levels of the drag factor: the drag-free parabola, then every ball preset.
 DRAG_LEVELS: tuple[str, ...] = ("none", *BALLS)
@@ -62,7 +71,7 @@ def valid_levels() -> dict[str, tuple]:
         "pose": ("standard", "manipulability"),
         "limits": ("cyton", "relaxed"),
         "grid": ("centred", "shifted"),
-        "estimator": tuple(ESTIMATORS),
+        "estimator": (*ESTIMATORS, BY_CONDITION),
         "motion": tuple(MOTIONS),
         "drag": DRAG_LEVELS,
         "world": WORLD_LEVELS,
@@ -172,9 +181,10 @@ class Cell:
 
     @property
     def seed_id(self) -> int:
-        """The id the trial seeds derive from: the kinematic twin's, so a MuJoCo cell sees
-        the same noise per throw as the kinematic cell it is compared with."""
-        return cell_id({**self.levels(), "world": "kinematic"})
+        """The id the trial seeds derive from: the cell's condition's
+        (:func:`condition_id`), so every cell of one condition — any strategy, timing,
+        estimator, motion, pose, limits or world — sees the same noise per throw."""
+        return condition_id(self.levels())
 
     def levels(self) -> dict:
         return {f: getattr(self, f) for f in FACTORS}
@@ -198,6 +208,18 @@ def cell_id(levels: dict) -> int:
     return int.from_bytes(hashlib.sha256(text.encode("utf-8")).digest()[:8], "big") >> 1
 
 
+def condition_levels(levels: dict) -> dict:
+    """The levels a trial's noise seed derives from (:data:`CONDITION_FACTORS`), as typed."""
+    return {"condition": {f: format_level(f, levels[f]) for f in CONDITION_FACTORS}}
+
+
+def condition_id(levels: dict) -> int:
+    """The seed key of a condition: the first 63 bits of the SHA-256 of
+    :func:`condition_levels` (never equal to a cell id's text, so no collision by design)."""
+    text = json.dumps(condition_levels(levels), sort_keys=True, separators=(",", ":"))
+    return int.from_bytes(hashlib.sha256(text.encode("utf-8")).digest()[:8], "big") >> 1
+
+
 def cell_order(levels: dict) -> int:
     """Mixed-radix position of the levels over :func:`valid_levels` (display order only)."""
     valid = valid_levels()
@@ -208,7 +230,8 @@ def cell_order(levels: dict) -> int:
 
 
 def trial_seeds(study_seed: int, cid: int, throw_index: np.ndarray) -> np.ndarray:
-    """``(n,)`` uint64 noise seeds of the trials ``throw_index`` ``(n,)`` of cell ``cid``."""
+    """``(n,)`` uint64 noise seeds of the trials ``throw_index`` ``(n,)`` of the cells whose
+    :attr:`Cell.seed_id` is ``cid``."""
     return derive_seed(int(study_seed), int(cid), np.asarray(throw_index, dtype=np.int64))
 
 

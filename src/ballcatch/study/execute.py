@@ -13,7 +13,7 @@ import numpy as np
 
 from ballcatch.physics.columns import empty_columns
 from ballcatch.sim import RECORD_COLUMNS, TrialBatch, simulate_batch, trial_columns
-from ballcatch.study.conditions import grid_throws, limit_arm, pose_q, sim_config
+from ballcatch.study.conditions import cell_estimator, grid_throws, limit_arm, pose_q, sim_config
 from ballcatch.study.design import GRID_THROWS, Cell, trial_seeds
 
 #: Rough per-trial cost of a motion relative to batched velocity control: the joint
@@ -120,7 +120,9 @@ def make_tasks(cells: list[Cell], study_seed: int, throws: tuple[int, ...] | Non
     workers share them. Largest (slowest) tasks first."""
     groups: dict[tuple, list[Cell]] = {}
     for c in sorted(cells, key=lambda c: c.order):
-        groups.setdefault(c.group, []).append(c)
+        # the estimator the cell runs (a by-condition level resolves per noise and drag)
+        key = (*c.group[:3], cell_estimator(c.estimator, c.noise, c.drag), *c.group[4:])
+        groups.setdefault(key, []).append(c)
     n_throws = GRID_THROWS if throws is None else len(throws)
     tasks = []
     for (strategy, timing, rate, estimator, motion, drag, world), members in groups.items():

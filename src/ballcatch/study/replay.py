@@ -13,7 +13,14 @@ import pyarrow as pa
 
 from ballcatch.sim import simulate_trial
 from ballcatch.strategies import Status
-from ballcatch.study.conditions import STUDY_ARM, grid_throws, limit_arm, pose_q, sim_config
+from ballcatch.study.conditions import (
+    STUDY_ARM,
+    cell_estimator,
+    grid_throws,
+    limit_arm,
+    pose_q,
+    sim_config,
+)
 from ballcatch.study.design import format_level
 from ballcatch.study.tables import series_of
 from ballcatch.throws.drag import drag_trajectory
@@ -71,7 +78,8 @@ def rerun(row: dict):
     """Re-simulate one trial-table row with logs: ``(record, config, throw p0, v)``."""
     throws = grid_throws(row["grid"])
     i = int(row["throw_index"])
-    cfg = sim_config(row["strategy"], row["timing"], row["rate"], row.get("estimator", "ls"),
+    est = cell_estimator(row.get("estimator", "ls"), row["noise"], row.get("drag", "none"))
+    cfg = sim_config(row["strategy"], row["timing"], row["rate"], est,
                      row.get("motion", "velocity"), row.get("drag", "none"))
     rec = simulate_trial(cfg, throws.p0[i], throws.v[i], q0=pose_q(row["pose"]),
                          max_speed=limit_arm(row["limits"]).max_speed, noise=row["noise"],

@@ -18,7 +18,7 @@ from ballcatch.sim import CAPTURE_RADIUS
 from ballcatch.study import store
 from ballcatch.study.conditions import config_hash
 from ballcatch.study.cost import task_ms
-from ballcatch.study.design import Cell, StudyDesign
+from ballcatch.study.design import Cell, StudyDesign, condition_levels
 from ballcatch.study.engines import Engine, make_engine
 from ballcatch.study.execute import make_tasks
 from ballcatch.study.progress import Progress, Silent
@@ -56,12 +56,14 @@ def _csv_bytes(table: pa.Table) -> bytes:
 
 
 def _identity(cell: Cell, design: StudyDesign) -> dict:
-    """What a saved cell file must carry to be reused: id, config hash, seed, throws, and
+    """What a saved cell file must carry to be reused: id, config hash, seed, the condition
+    its noise seeds derive from (cells saved when seeds hashed every level are recomputed),
+    throws, and
     the trial-table columns it was written with (a cell saved before a column existed —
     e.g. the world factor and the physics columns — is recomputed, not mixed in)."""
     return {"cell_id": cell.cell_id, "config_hash": config_hash(cell, design.throw_indices),
-            "seed": design.seed, "throws": design.to_json()["throws"],
-            "columns": list(CELL_COLUMNS)}
+            "seed": design.seed, "seed_from": condition_levels(cell.levels()),
+            "throws": design.to_json()["throws"], "columns": list(CELL_COLUMNS)}
 
 
 def _reusable(out: Path, cells: list[Cell], design: StudyDesign, progress: Progress

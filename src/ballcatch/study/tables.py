@@ -25,6 +25,7 @@ from ballcatch.physics.columns import PHYSICS_COLUMNS
 from ballcatch.sim import RECORD_COLUMNS, SimConfig
 from ballcatch.study.conditions import (
     STUDY_ARM,
+    cell_estimator,
     drag_of,
     grid_throws,
     limit_arm,
@@ -53,7 +54,9 @@ CONDITION_FACTORS = ("rate", "noise", "pose", "limits", "grid", "drag", "world")
 
 def design_delays(design: StudyDesign) -> tuple[float, ...]:
     """Sorted distinct perception delays (s) of the design's cells, and 0."""
-    return tuple(sorted({0.0} | {start_delay(e, r) for e in design.level("estimator")
+    return tuple(sorted({0.0} | {start_delay(cell_estimator(e, n, d), r)
+                                 for e in design.level("estimator")
+                                 for n in design.level("noise") for d in design.level("drag")
                                  for r in design.level("rate")}))
 
 
@@ -153,15 +156,15 @@ def _ms(seconds: np.ndarray) -> np.ndarray:
 
 
 def trial_delays(trials: pa.Table) -> np.ndarray:
-    """``(N,)`` s: each trial's perception delay, from its estimator and rate."""
-    est = trials["estimator"].to_numpy(zero_copy_only=False)
-    rate = trials["rate"].to_numpy(zero_copy_only=False)
+    """``(N,)`` s: each trial's perception delay, from the estimator it ran
+    (:func:`~ballcatch.study.conditions.cell_estimator`) and its rate."""
+    cols = [trials[f].to_numpy(zero_copy_only=False) for f in ("estimator", "noise", "drag",
+                                                               "rate")]
     out = np.zeros(trials.num_rows)
-    for e in np.unique(est):
-        for r in np.unique(rate):
-            sel = (est == e) & (rate == r)
-            if sel.any():
-                out[sel] = start_delay(str(e), float(r))
+    keys = {(str(e), float(n), str(d), float(r)) for e, n, d, r in zip(*cols, strict=True)}
+    for e, n, d, r in keys:
+        sel = (cols[0] == e) & (cols[1] == n) & (cols[2] == d) & (cols[3] == r)
+        out[sel] = start_delay(cell_estimator(e, n, d), r)
     return out
 
 
