@@ -1,15 +1,15 @@
-"""Catch counts of two strategies on common random numbers (docs/interception.md).
+"""Catch counts of several strategies on common random numbers (docs/interception.md).
 
-A study cell's noise seeds hash its levels, strategy included, so two series never share
-their draws. This script runs the study's cells restricted to their delay-feasible throws
-(the only ones that count), with the noise seeds of ONE series' cells (``--seeds-of``)
-for every strategy, over several study seeds, and prints caught / delay-feasible::
+A study cell's noise seeds derive from its condition only (rate, noise, grid, drag:
+``design.CONDITION_FACTORS``), so every strategy and estimator of one condition sees the
+same draws. This script runs the study's cells restricted to their delay-feasible throws
+(the only ones that count) over several study seeds and prints caught / delay-feasible::
 
     PYTHONPATH=src python3 benchmarks/interception_crn.py --strategies uncertain,time-aware \\
-        --estimator kf --seeds 0,1,2,3 --noise 0.01,0.025
+        --estimator kf-q0 --seeds 0,1,2,3 --noise 0.01,0.025
 
-With ``--seeds-of`` equal to a strategy's own name its counts are those of the study's
-cells (same seeds, same trials). Not a test: it prints, it asserts nothing.
+Its counts are those of the study's cells (same seeds, same trials). Not a test: it
+prints, it asserts nothing.
 """
 
 from __future__ import annotations
@@ -36,12 +36,12 @@ def delay_feasible(estimator: str, rate: float, drag: str) -> np.ndarray:
     return np.flatnonzero(f.feasible[:, 0])
 
 
-def caught(strategy: str, seeds_of: str, estimator: str, rate: float, noise: float,
-           drag: str, study_seed: int) -> tuple[int, int]:
-    levels = dict(strategy=seeds_of, timing="at-once", rate=rate, noise=noise, pose="standard",
+def caught(strategy: str, estimator: str, rate: float, noise: float, drag: str,
+           study_seed: int) -> tuple[int, int]:
+    levels = dict(strategy=strategy, timing="at-once", rate=rate, noise=noise, pose="standard",
                   limits="cyton", grid="centred", estimator=estimator, motion="velocity",
                   drag=drag)
-    cell = Cell(cell_id(levels), **dict(levels, strategy=strategy))
+    cell = Cell(cell_id(levels), **levels)
     idx = delay_feasible(estimator, rate, drag)
     res = simulate_batch(sim_config(strategy, "at-once", rate, estimator, drag=drag),
                          cell_batch(cell, idx, study_seed))
@@ -51,7 +51,6 @@ def caught(strategy: str, seeds_of: str, estimator: str, rate: float, noise: flo
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--strategies", default="uncertain,time-aware")
-    ap.add_argument("--seeds-of", default="uncertain", help="whose cell seeds every series uses")
     ap.add_argument("--estimator", default="kf")
     ap.add_argument("--rates", default="30,120")
     ap.add_argument("--noise", default="0.01,0.025")
@@ -61,7 +60,7 @@ def main() -> None:
     for rate in (float(r) for r in a.rates.split(",")):
         for noise in (float(n) for n in a.noise.split(",")):
             for s in a.strategies.split(","):
-                counts = [caught(s, a.seeds_of, a.estimator, rate, noise, a.drag, int(seed))
+                counts = [caught(s, a.estimator, rate, noise, a.drag, int(seed))
                           for seed in a.seeds.split(",")]
                 c, f = sum(x for x, _ in counts), sum(y for _, y in counts)
                 per = ", ".join(str(x) for x, _ in counts)

@@ -41,8 +41,9 @@ def register(sub) -> None:
     p.add_argument("--preset", default=None, metavar="NAME",
                    help=f"starting levels: {', '.join(PRESETS)} (default: default). quick: "
                         "noise 0 and 0.025 m, standard pose, Cyton limits, centred grid (16 "
-                        "cells); compare: fixed-height, closest-point, time-aware x wait, "
-                        "at-once x estimators ls, kf x drag none, tennis (144 cells); control: "
+                        "cells); compare: fixed-height, closest-point, time-aware, uncertain x "
+                        "wait, at-once x estimators ls, kf, by-condition x drag none, tennis "
+                        "(288 cells); control: "
                         "closest-point, time-aware at once x motions velocity, trapezoid, "
                         "ruckig (24 cells); source: the source study's setup (Cyton limits, "
                         "centred grid, 80 cells) with its findings beside ours (frame-instant "

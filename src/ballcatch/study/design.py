@@ -102,13 +102,14 @@ QUICK_LEVELS: dict[str, tuple] = {
     "grid": ("centred",),
 }
 
-#: ``--preset compare`` (issue 8): the newer strategies and estimators, with and without drag.
+#: ``--preset compare`` (issue 8): the newer strategies and estimators, with and without drag
+#: (``by-condition``: the estimator each condition's rule picks, issue 15).
 #: Timing is a factor of the whole design, so every strategy runs both timings.
 COMPARE_LEVELS: dict[str, tuple] = {
     **DEFAULT_LEVELS,
     "strategy": ("fixed-height", "closest-point", "time-aware", "uncertain"),
     "timing": ("wait", "at-once"),
-    "estimator": ("ls", "kf"),
+    "estimator": ("ls", "kf", BY_CONDITION),
     "noise": (0.0, 0.01, 0.025),
     "rate": (30.0, 120.0),
     "pose": ("standard",),
