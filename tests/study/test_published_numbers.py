@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pyarrow.parquet as pq
+import pytest
 
 from ballcatch.study import run_study
 from ballcatch.study.published import (
@@ -40,13 +41,15 @@ def test_published_cells_match_a_rerun(tmp_path):
         assert published[key] == value, (key, published[key], value)
 
 
-def test_compare_headline_cells_match_a_rerun(tmp_path):
+@pytest.mark.parametrize(("strategy", "estimator"), [("time-aware", "kf"),
+                                                    ("uncertain", "by-condition")])
+def test_compare_headline_cells_match_a_rerun(tmp_path, strategy, estimator):
     from ballcatch.study.published import preset_design, table_rows
 
     design = preset_design("compare")
     levels = dict(design.levels)
-    levels.update(strategy=("time-aware",), timing=("at-once",), rate=(30.0,), noise=(0.01,),
-                  estimator=("kf",))
+    levels.update(strategy=(strategy,), timing=("at-once",), rate=(30.0,), noise=(0.01,),
+                  estimator=(estimator,))
     from ballcatch.study import StudyDesign
 
     res = run_study(StudyDesign(levels=tuple(levels.items()), seed=0), tmp_path, workers=1,
@@ -57,7 +60,7 @@ def test_compare_headline_cells_match_a_rerun(tmp_path):
     for cells in table_rows(read_block(DOC, "compare-headline")):
         if cells[0].startswith("drag "):
             drag = cells[0].split()[1]
-        elif cells[0] == "time-aware/kf":
+        elif cells[0] == f"{strategy}/{estimator}":
             published[drag] = cells[2]  # the 30 Hz, 0.01 m column
     for d in ("none", "tennis"):
         r = rows[d]
@@ -68,7 +71,7 @@ def test_ranking_block_is_consistent():
     from ballcatch.study.published import table_rows
 
     rows = table_rows(read_block(DOC, "compare-ranking"))[2:]
-    assert len(rows) == 16  # 4 strategies x 2 timings x 2 estimators
+    assert len(rows) == 24  # 4 strategies x 2 timings x 3 estimators
     caught = [int(r[2]) for r in rows]
     assert caught == sorted(caught, reverse=True)
     for r in rows:
