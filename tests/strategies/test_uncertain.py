@@ -96,6 +96,40 @@ def test_moves_towards_a_path_predicted_just_outside_the_workspace():
     assert np.hypot(tgt.point[0, 0] - (ARM.reach + 0.02), tgt.point[0, 2] - ARM.L1) < 0.05
 
 
+@pytest.mark.parametrize("coast", [True, False])
+def test_a_frame_without_candidates_keeps_the_last_goal_when_coasting(coast):
+    q = STANDARD_POSE[None].copy()
+    ee = forward(ARM, q)
+    un = make_strategy("uncertain", coast=coast)
+    un.reset(1, ARM, 30.0, ee)
+    first = un.target(_edge_prediction(0.0, -0.1), ArmState(q=q, ee=ee), 0.0)
+    assert first.status[0] == Status.MOVE
+    # the next prediction's path lies 1 m outside the workspace: no candidate at all
+    gone = un.target(_edge_prediction(0.0, 1.0), ArmState(q=q, ee=ee), 1 / 30)
+    if coast:
+        assert gone.status[0] == Status.MOVE
+        np.testing.assert_array_equal(gone.q_goal, first.q_goal)
+        np.testing.assert_array_equal(gone.catch_point, first.catch_point)
+        assert gone.catch_time[0] == first.catch_time[0]
+    else:
+        assert gone.status[0] == Status.UNREACHABLE
+        np.testing.assert_array_equal(gone.q_goal, q)  # holds still
+    # once the last goal's instant has passed there is nothing left to head for
+    late = un.target(_edge_prediction(0.0, 1.0), ArmState(q=q, ee=ee), first.catch_time[0] + 0.01)
+    assert late.status[0] == Status.UNREACHABLE
+
+
+def test_the_outside_tolerance_grows_with_the_radial_sd():
+    q = STANDARD_POSE[None].copy()
+    ee = forward(ARM, q)
+    # 0.16 m outside: beyond max_outside = 0.1 m, within it + 3 radial sd (sd 0.042 m)
+    for sigmas, status in ((0.0, Status.UNREACHABLE), (3.0, Status.MOVE)):
+        un = make_strategy("uncertain", outside_sigmas=sigmas)
+        un.reset(1, ARM, 30.0, ee)
+        pred = _edge_prediction(0.03 * np.sqrt(2.0), 0.16)
+        assert un.target(pred, ArmState(q=q, ee=ee), 0.0).status[0] == status, sigmas
+
+
 def test_noise_free_catches_every_delay_feasible_throw_of_a_subset():
     """Seeded subset at 120 Hz with least squares: the strategy attains the delayed bound."""
     from ballcatch.study.design import Cell, cell_id
@@ -115,7 +149,7 @@ def test_noise_free_catches_every_delay_feasible_throw_of_a_subset():
 
 
 @pytest.mark.parametrize("bad", [{"switch": 1.5}, {"kappa": -1.0}, {"capture_radius": np.nan},
-                                 {"max_outside": -0.1}])
+                                 {"max_outside": -0.1}, {"outside_sigmas": -1.0}])
 def test_bad_parameters_are_one_line_errors(bad):
     with pytest.raises(ValueError, match="must be"):
         make_strategy("uncertain", **bad)

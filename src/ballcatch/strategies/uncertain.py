@@ -32,7 +32,12 @@ This strategy (registry name ``uncertain``) reads the estimator's covariance:
 3. **Moving early.** It moves whenever the chosen sample's deficit is under
    ``slack`` + ``kappa`` s_perp / v_ref (s): an infeasible-looking mean path is not a
    reason to hold while the prediction is uncertain (time-aware holds beyond a fixed
-   0.2 s, and loses the time it then needs).
+   0.2 s, and loses the time it then needs). Samples count as candidates up to
+   ``max_outside`` + ``outside_sigmas`` radial sd beyond the reach sphere (an uncertain
+   path far outside may still pass inside), and with ``coast`` a frame whose prediction
+   has no candidate at all keeps the last goal (until its instant) instead of stopping
+   the arm: on a bang-bang arm every frame held is lost for good, and early noisy fits
+   leave the workspace for a frame or two.
 
 ``wait`` timing holds until the covariance test of
 :mod:`~ballcatch.strategies.timing` passes (``stability="covariance"``, the default;
@@ -75,7 +80,8 @@ class UncertainInterception(TimeAware):
                  v_ref: float = CYTON_DATA["max_linear_speed_m_s"],
                  capture_radius: float = CAPTURE_RADIUS, switch: float = 0.2,
                  slack: float = 1.0, kappa: float = 3.0,
-                 max_outside: float = 0.1, stability: str = "covariance",
+                 max_outside: float = 0.1, outside_sigmas: float = 1.0, coast: bool = True,
+                 stability: str = "covariance",
                  stable_threshold: float = STABLE_THRESHOLD, stable_window: int | None = None):
         super().__init__(timing, samples=samples, refine=refine, sigma_weight=0.0, v_ref=v_ref,
                          fallback="best-effort", slack=slack,
@@ -88,7 +94,9 @@ class UncertainInterception(TimeAware):
         self.capture_radius, self.switch, self.kappa = capture_radius, switch, kappa
         if not (np.isfinite(max_outside) and max_outside >= 0):
             raise ValueError(f"max_outside must be >= 0 m, got {max_outside!r}")
-        self.max_outside = max_outside
+        if not (np.isfinite(outside_sigmas) and outside_sigmas >= 0):
+            raise ValueError(f"outside_sigmas must be >= 0, got {outside_sigmas!r}")
+        self.max_outside, self.outside_sigmas, self.coast = max_outside, outside_sigmas, bool(coast)
         self.stability = check_stability(stability)
 
     def reset(self, n: int, arm: ArmModel, rate: float, ee0: np.ndarray, *,
@@ -99,11 +107,15 @@ class UncertainInterception(TimeAware):
                               stable_window=self.stable_window)
         self._anchor = np.zeros((n, 3))
         self._has_anchor = np.zeros(n, dtype=bool)
+        self._last_when = np.zeros(n)
+        self._last_q = np.zeros((n, 3))
 
-    def _candidates(self, tau: np.ndarray, c: np.ndarray):
+    def _candidates(self, tau: np.ndarray, c: np.ndarray, var: np.ndarray):
         """Path samples at ``tau`` ``(S, K)`` s of coefficients ``c`` ``(S, 3, 3)``, pulled
         into the workspace: ``pts`` ``(S, K, 3)`` m, ``d_out`` ``(S, K)`` m (how far the
-        predicted path lies outside the reach sphere there), ``valid`` ``(S, K)``."""
+        predicted path lies outside the reach sphere there), ``valid`` ``(S, K)``: above the
+        floor and at most ``max_outside`` + ``outside_sigmas`` radial sd (sqrt(var / 2),
+        ``var`` ``(S, K)`` m² the perpendicular variance) outside the sphere."""
         arm = self.arm
         t2 = tau[..., None]
         raw = c[:, None, :, 0] + t2 * (c[:, None, :, 1] + t2 * c[:, None, :, 2])
@@ -113,16 +125,17 @@ class UncertainInterception(TimeAware):
         d_out = np.clip(dist - inner, 0.0, None)
         scale = np.where(dist > inner, inner / np.where(dist > 0, dist, 1.0), 1.0)
         pts = rel * scale[..., None] + np.array([0.0, 0.0, arm.L1])
-        valid = (raw[..., 2] >= 0.0) & (d_out <= self.max_outside)
+        valid = (raw[..., 2] >= 0.0) & (
+            d_out <= self.max_outside + self.outside_sigmas * np.sqrt(0.5 * var))
         return pts, d_out, valid
 
     def _score(self, prediction: Prediction, sel, q, t, tau, c):
         """Margin (s), capture probability, score, perpendicular variance (m²), IK ``(S,K,3)``
         and the candidate points ``(S, K, 3)`` at ``tau`` ``(S, K)``."""
-        pts, d_out, valid = self._candidates(tau, c)
-        margin, _, q_sol = self._evaluate(prediction, sel, q, t, tau, pts, valid)
         cov = None if prediction.cov is None else prediction.cov[sel]
         var = perpendicular_variance(prediction.coef[sel], cov, tau)
+        pts, d_out, valid = self._candidates(tau, c, var)
+        margin, _, q_sol = self._evaluate(prediction, sel, q, t, tau, pts, valid)
         finite = np.isfinite(margin)
         m = np.where(finite, margin, 0.0)
         prob = capture_probability(self.capture_radius + self.v_ref * m, var)
@@ -179,7 +192,15 @@ class UncertainInterception(TimeAware):
         q_goal[sel] = q_sol[idx, k]
         has[sel] = go_sel
         spare[sel] = np.where(np.isfinite(m_k), m_k, 0.0)
+        if self.coast:  # no candidate this frame: keep heading for the last goal
+            old = self._has_anchor & ~has & prediction.ok & (self._last_when > t)
+            point = np.where(old[:, None], self._anchor, point)
+            when = np.where(old, self._last_when, when)
+            q_goal = np.where(old[:, None], self._last_q, q_goal)
+            has = has | old
         self._anchor = np.where(has[:, None], point, self._anchor)
+        self._last_when = np.where(has, when, self._last_when)
+        self._last_q = np.where(has[:, None], q_goal, self._last_q)
         self._has_anchor |= has
         if self.timing == "wait":
             go = has & self._gate.update(prediction, point, when, has, spare)
