@@ -150,7 +150,7 @@ def test_presets_and_factor_overrides_make_the_designs():
     register(sub)
     parse = sub.choices["study"].parse_args
     d = design_from_args(parse(["--preset", "compare"]))
-    assert d.n_cells == 192 and d.level("estimator") == ("ls", "kf")
+    assert d.n_cells == 288 and d.level("estimator") == ("ls", "kf", "by-condition")
     assert d.level("strategy") == ("fixed-height", "closest-point", "time-aware", "uncertain")
     assert d.level("drag") == ("none", "tennis") and d.level("noise") == (0.0, 0.01, 0.025)
     assert design_from_args(parse(["--quick"])) == design_from_args(parse(["--preset", "quick"]))

@@ -164,7 +164,8 @@ def test_presets():
     from ballcatch.study.design import COMPARE_LEVELS, CONTROL_LEVELS
 
     cmp_ = StudyDesign(levels=tuple(COMPARE_LEVELS.items()))
-    assert cmp_.n_cells == 4 * 2 * 2 * 3 * 2 * 2
+    # strategy x timing x estimator x noise x rate x drag
+    assert cmp_.n_cells == 4 * 2 * 3 * 3 * 2 * 2
     assert cmp_.level("strategy") == ("fixed-height", "closest-point", "time-aware", "uncertain")
     ctl = StudyDesign(levels=tuple(CONTROL_LEVELS.items()))
     assert ctl.n_cells == 2 * 3 * 2 * 2 and ctl.level("timing") == ("at-once",)

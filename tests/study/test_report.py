@@ -177,7 +177,7 @@ def test_ranking_section_matches_the_summary_table(tiny_compare):
         t = totals.setdefault(key, [0, 0, 0, 0])
         for j, k in enumerate(("caught", "feasible", "feasible_delayed", "trials")):
             t[j] += r[k]
-    assert len(table) == len(totals) == 2 * 2 * 2
+    assert len(table) == len(totals) == 2 * 2 * 3  # strategy x timing x estimator
     caught_order = []
     for rank, label, caught, feas, feas_d, informable, total, eff in table:
         assert [int(caught), int(feas), int(feas_d), int(total)] == totals[label]
