@@ -81,3 +81,24 @@ def test_every_cell_of_a_design_shares_its_conditions_seeds():
         by_noise.setdefault(c.noise, set()).add(c.seed_id)
     assert len(d.cells()) == 2 * 2 * 2 * 2 * 2
     assert all(len(s) == 1 for s in by_noise.values()) and len(by_noise) == 2
+
+
+def test_resume_recomputes_cells_saved_with_the_older_per_cell_seeds(tmp_path):
+    from ballcatch.study import run_study, store
+
+    d = StudyDesign(levels=tuple(parse_factors(
+        ["strategy=closest-point", "timing=at-once", "noise=0.01", "rate=30", "pose=standard",
+         "limits=cyton", "grid=centred"]).items()), throws=(3, 150))
+    first = run_study(d, tmp_path, workers=1, report=False, progress=False)
+    assert first.cells_run == 1
+    (cell,) = d.cells()
+    ident, _ = store.cell_identity(tmp_path, cell.cell_id)
+    assert ident["seed_from"] == {"condition": {"rate": "30", "noise": "0.01",
+                                                "grid": "centred", "drag": "none"}}
+    again = run_study(d, tmp_path, workers=1, report=False, progress=False, resume=True)
+    assert (again.cells_run, again.cells_reused) == (0, 1)
+    # a cell file written before the condition seeding (no seed_from) is not reused
+    old = {k: v for k, v in ident.items() if k != "seed_from"}
+    store.write_cell(tmp_path, cell.cell_id, store.read_cell(tmp_path, cell.cell_id), old)
+    last = run_study(d, tmp_path, workers=1, report=False, progress=False, resume=True)
+    assert (last.cells_run, last.cells_reused) == (1, 0)
