@@ -46,6 +46,7 @@ GROUP_FACTORS: tuple[str, ...] = ("strategy", "timing", "rate", "estimator", "mo
 #: Factors that change what the camera measures (the *condition*): a trial's noise seed
 #: derives from these levels only (:func:`condition_id`), so strategies, estimators,
 #: timings, motions, poses, limits and worlds compared in one condition get the same draws.
+#: A new factor that changes the throws or the perception (a throw file, a camera) belongs here.
 CONDITION_FACTORS: tuple[str, ...] = ("rate", "noise", "grid", "drag")
 
 #: Levels of the drag factor: the drag-free parabola, then every ball preset.
