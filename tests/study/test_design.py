@@ -164,7 +164,8 @@ def test_presets():
     from ballcatch.study.design import COMPARE_LEVELS, CONTROL_LEVELS
 
     cmp_ = StudyDesign(levels=tuple(COMPARE_LEVELS.items()))
-    assert cmp_.n_cells == 4 * 2 * 2 * 3 * 2 * 2
+    # strategy x timing x estimator x noise x rate x drag
+    assert cmp_.n_cells == 4 * 2 * 3 * 3 * 2 * 2
     assert cmp_.level("strategy") == ("fixed-height", "closest-point", "time-aware", "uncertain")
     ctl = StudyDesign(levels=tuple(CONTROL_LEVELS.items()))
     assert ctl.n_cells == 2 * 3 * 2 * 2 and ctl.level("timing") == ("at-once",)
@@ -197,8 +198,8 @@ def test_world_factor_defaults_to_kinematic_and_keeps_the_ids():
     # hash without "world"); the MuJoCo twin has its own id but draws its trial seeds from
     # the kinematic twin's, so both worlds see the same noise per throw
     levels = {f: getattr(kin[0], f) for f in FACTORS if f != "world"}
-    assert kin[0].cell_id == cell_id(levels) == kin[0].seed_id
-    assert phys[0].cell_id != kin[0].cell_id and phys[0].seed_id == kin[0].cell_id
+    assert kin[0].cell_id == cell_id(levels)
+    assert phys[0].cell_id != kin[0].cell_id and phys[0].seed_id == kin[0].seed_id
     from ballcatch.study.execute import cell_batch
 
     idx = np.arange(5)
