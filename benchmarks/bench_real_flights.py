@@ -2,6 +2,7 @@
 
     python3 benchmarks/bench_real_flights.py [--bags DIR] [--throws SET.npz] [--synthetic 60]
                                              [--seed 1] [--estimators ls,kf,auto] [--release]
+                                             [--gravity release|whole]
 
 Data sets:
 
@@ -13,8 +14,12 @@ Data sets:
   recordings (:mod:`ballcatch.throws.artefacts`: release phase, receive-time
   jitter and gaps, drag 1–2.5x tennis, tilted or arbitrary gravity, 1.5 mm
   noise, 0.5 % outliers, clock near 1.7e9 s). Gravity per flight is *fitted*
-  (:func:`ballcatch.throws.flight_fit.fit_flight_model` on the whole flight),
-  not taken from the generator.
+  as ``ballcatch throws import`` does it — on the samples from the detected
+  release on (:func:`ballcatch.estimation.release.release_from_ball`,
+  :func:`ballcatch.throws.flight_fit.fit_flight_model`), not taken from the
+  generator. ``--gravity whole`` fits it on the whole segment, release phase
+  included (the benchmark before the batch fit: the hand's push tilts that
+  fit by 1.7° median, 5.1° p90, against 0.24° / 1.2° from the release).
 
 Each flight is rotated so that its (fitted) gravity is −z — the estimators are
 frame-invariant (tests), so this equals running them with ``gravity=`` in the
@@ -67,13 +72,14 @@ def bag_set(bags: Path, throws: str | None):
     return rec.t, rec.xyz, target
 
 
-def synthetic_set(n: int, seed: int):
+def synthetic_set(n: int, seed: int, gravity: str = "release"):
     a = artefact_flights(n, seed=seed)
     m = np.sum(np.isfinite(a.t), axis=1)
     flights, targets = [], []
     for f in range(n):
         t, p = a.t[f, : m[f]], a.xyz[f, : m[f]]
-        g = fit_flight_model(t - t[0], p).gravity
+        r = release_from_ball(t, p) if gravity == "release" else 0
+        g = fit_flight_model(t[r:] - t[r], p[r:]).gravity
         rot = align_to_minus_z(g)
         flights.append((t, p @ rot.T))
         targets.append(rot @ a.truth[f, m[f] - 1])
@@ -143,6 +149,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--estimators", default=",".join(ESTIMATORS))
     ap.add_argument("--release", action="store_true", help="start at the detected release")
+    ap.add_argument("--gravity", choices=("release", "whole"), default="release",
+                    help="fit each synthetic flight's gravity from its detected release on "
+                         "(as throws import does) or over the whole segment")
     args = ap.parse_args()
     names = [s for s in args.estimators.split(",") if s]
     sets = []
@@ -150,7 +159,7 @@ def main() -> None:
         sets.append(("shared bags", *bag_set(args.bags, args.throws)))
     if args.synthetic:
         sets.append((f"synthetic artefact set (seed {args.seed})",
-                     *synthetic_set(args.synthetic, args.seed)))
+                     *synthetic_set(args.synthetic, args.seed, args.gravity)))
     for label, t, xyz, target in sets:
         t0 = t[:, 0].copy()
         if args.release:

@@ -73,12 +73,19 @@ def _assign(s: np.ndarray, fin: np.ndarray, a: np.ndarray, dt: np.ndarray) -> np
     return np.where(fin, mono, 0.0)
 
 
-def capture_times(stamps: np.ndarray, *, seed: int = SEED, outlier: float = OUTLIER,
-                  envelope: float = ENVELOPE, min_samples: int = MIN_SAMPLES,
-                  max_spread: float = MAX_SPREAD, max_step: int = MAX_STEP
-                  ) -> tuple[np.ndarray, np.ndarray]:
+def capture_times(stamps: np.ndarray, **params) -> tuple[np.ndarray, np.ndarray]:
     """Capture times ``(N, W)`` s from receive stamps ``(N, W)`` s, and ``regular`` ``(N,)``:
     the row looked like a regular clock (else its stamps are returned as given)."""
+    rel, first, regular = capture_offsets(stamps, **params)
+    return first[:, None] + rel, regular
+
+
+def capture_offsets(stamps: np.ndarray, *, seed: int = SEED, outlier: float = OUTLIER,
+                  envelope: float = ENVELOPE, min_samples: int = MIN_SAMPLES,
+                  max_spread: float = MAX_SPREAD, max_step: int = MAX_STEP
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`capture_times` relative to each row's first finite stamp: ``(rel (N, W) s, first
+    (N,) s, regular (N,))`` — exact differences for clocks near 1.7e9 s."""
     s_in = np.asarray(stamps, dtype=float)
     if s_in.ndim != 2:
         raise ValueError(f"need stamps (N, W), got shape {s_in.shape}")
@@ -125,7 +132,7 @@ def capture_times(stamps: np.ndarray, *, seed: int = SEED, outlier: float = OUTL
     regular &= np.isfinite(low) & np.isfinite(spread)
     rel = a[:, None] + np.where(np.isfinite(low), low, 0.0)[:, None] + n * dt[:, None]
     out = np.where(regular[:, None], rel, s)
-    return np.where(fin, first[:, None] + out, np.nan), regular
+    return np.where(fin, out, np.nan), first, regular
 
 
 def _period(s: np.ndarray, mask: np.ndarray, dt: np.ndarray) -> np.ndarray:
@@ -133,8 +140,10 @@ def _period(s: np.ndarray, mask: np.ndarray, dt: np.ndarray) -> np.ndarray:
     stamps cluster best (largest mean resultant of exp(2 pi i s / dt)): robust to the
     delays and to dropped frames, which a median interval is not at 1 ms jitter on 4 ms."""
     cand = dt[:, None] * (1.0 + np.linspace(-SEARCH, SEARCH, SEARCH_N))[None, :]  # (N, C)
-    ph = 2.0 * np.pi * s[:, None, :] / cand[:, :, None]  # (N, C, W)
-    m = mask[:, None, :]
+    cols = np.nonzero(mask.any(axis=0))[0]
+    width = int(cols[-1]) + 1 if cols.size else 0  # masked entries lie in the first columns
+    ph = 2.0 * np.pi * s[:, None, :width] / cand[:, :, None]  # (N, C, width)
+    m = mask[:, None, :width]
     r = np.abs(np.sum(np.where(m, np.cos(ph), 0.0), axis=2) + 1j * np.sum(
         np.where(m, np.sin(ph), 0.0), axis=2))
     best = cand[np.arange(s.shape[0]), np.argmax(r, axis=1)]

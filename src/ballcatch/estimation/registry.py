@@ -20,6 +20,7 @@ import numpy as np
 
 from ballcatch.estimation.auto import AUTO_CANDIDATES, AutoEstimator
 from ballcatch.estimation.base import Estimator
+from ballcatch.estimation.batch_drag import BatchDragFit
 from ballcatch.estimation.drag import DragFilter
 from ballcatch.estimation.frame import (
     DEFAULT_GRAVITY,
@@ -88,6 +89,8 @@ _FACTORIES: dict[str, Callable[..., Estimator]] = {
     "ekf-drag-k+gate": partial(DragFilter, "tennis", estimate_k=True, gate=True),
     "ekf-drag-adapt+gate": _named(partial(DragFilter, "tennis", estimate_k=True, k=ADAPT_K,
                                           k_std=ADAPT_K_STD, gate=True), "ekf-drag-adapt+gate"),
+    # Windowed Gauss–Newton fit of (p, v, log k): capture times, release trimming, k prior.
+    "batch-drag": BatchDragFit,
     # Runs a bank of candidates and predicts with the one that has predicted best so far.
     "auto": _named(_auto, "auto"),
 }
