@@ -36,7 +36,7 @@ import numpy as np
 from ballcatch.estimation.base import Estimator, Prediction
 
 #: Default candidates (registered names) and lead time (s) of the scoring.
-AUTO_CANDIDATES = ("ekf-drag-adapt+gate", "ekf-drag+gate", "kf+gate")
+AUTO_CANDIDATES = ("batch-drag", "ekf-drag-adapt+gate", "kf+gate", "ls")
 LEAD = 0.2
 #: Time constant (s) of the scores' exponential forgetting: recent errors count most.
 MEMORY = 0.15

@@ -191,7 +191,7 @@ class BatchDragFit(SampleCounters):
         if new.any():
             x[new] = self._initial(tau[new], pm[new], fin[new])
         kept = self._kept[rows] & fin
-        for it in range(self.iterations + 2 * int(new.any())):
+        for _ in range(self.iterations + 2 * int(new.any())):
             r, jac = self._residuals(x, tau, fin)
             z2, sig2 = self._normalise(r - pm, kept, fin)
             kept = self._trim(z2, tau, fin)

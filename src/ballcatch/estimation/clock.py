@@ -12,7 +12,7 @@ capture instants from the stamps alone:
    fitted so far, in growing stages (the first ``seed`` samples, then 1.4
    times as many, ...), each stage refitting the line by least squares on the
    assigned indices (samples more than ``outlier`` x dt off the line do not
-   enter the fit; indices are kept strictly increasing);
+   enter the fit);
 3. the offset is moved from the mean-delay line to its lower envelope (the
    ``envelope`` quantile of the residuals, 0.1): delays are >= 0, so the
    capture instant is the line's lower edge — the stamps' own clock, without
@@ -65,12 +65,10 @@ def _line(n: np.ndarray, s: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def _assign(s: np.ndarray, fin: np.ndarray, a: np.ndarray, dt: np.ndarray) -> np.ndarray:
-    """Frame indices ``(N, W)``: rounded against the line, kept strictly increasing."""
-    raw = np.where(fin, np.round((s - a[:, None]) / dt[:, None]), -np.inf)
-    # strictly increasing: n_i >= n_{i-1} + 1 (a running max of n_i - i, plus i)
-    idx = np.cumsum(fin, axis=1) - 1.0
-    mono = np.maximum.accumulate(np.where(fin, raw - idx, -np.inf), axis=1) + idx
-    return np.where(fin, mono, 0.0)
+    """Frame indices ``(N, W)``: each stamp rounded against the line on its own. (Forcing
+    them strictly increasing would carry one long delay's index error to every later sample;
+    a sample that shares a frame with its neighbour is off the line and leaves the fit.)"""
+    return np.where(fin, np.round((s - a[:, None]) / dt[:, None]), 0.0)
 
 
 def capture_times(stamps: np.ndarray, **params) -> tuple[np.ndarray, np.ndarray]:
