@@ -65,6 +65,8 @@ TRIM_Z2 = 25.0
 TRIM_MARGIN = 0.02
 MAX_STEP = 1.0 / 60.0
 CHI2_3_MEDIAN = 2.366
+#: Extra Gauss–Newton steps of a trial's first fit.
+START_ITERATIONS = 2
 
 
 class BatchDragFit(SampleCounters):
@@ -75,7 +77,7 @@ class BatchDragFit(SampleCounters):
                  window: int = WINDOW, iterations: int = ITERATIONS, huber: float = HUBER,
                  trim_span: float = TRIM_SPAN, trim_z2: float = TRIM_Z2,
                  trim_margin: float = TRIM_MARGIN, clock: bool = True,
-                 min_samples: int = 5, max_step: float = MAX_STEP, g: float = G,
+                 min_samples: int = 4, max_step: float = MAX_STEP, g: float = G,
                  **prediction):
         for name, val in (("k", k), ("k_log_std", k_log_std), ("sigma_floor", sigma_floor),
                           ("huber", huber), ("trim_z2", trim_z2), ("max_step", max_step)):
@@ -123,6 +125,12 @@ class BatchDragFit(SampleCounters):
     def k(self) -> np.ndarray:
         """``(N,)`` fitted drag constant (1/m); the prior median before a fit."""
         return np.where(self._init, np.exp(self._x[:, 6]), self.k_prior)
+
+    @property
+    def n_samples(self) -> np.ndarray:
+        """``(N,)`` samples taken and not refused now (n_gated): those the fit uses, plus any
+        that slid out of the window."""
+        return self._n - self._gated
 
     @property
     def n_gated(self) -> np.ndarray:
@@ -191,12 +199,22 @@ class BatchDragFit(SampleCounters):
         if new.any():
             x[new] = self._initial(tau[new], pm[new], fin[new])
         kept = self._kept[rows] & fin
-        for _ in range(self.iterations + 2 * int(new.any())):
+        # a new trial takes START_ITERATIONS more steps; the others stop after `iterations`
+        for it in range(self.iterations + START_ITERATIONS * int(new.any())):
             r, jac = self._residuals(x, tau, fin)
             z2, sig2 = self._normalise(r - pm, kept, fin)
             kept = self._trim(z2, tau, fin)
             w = np.where(kept, np.minimum(1.0, self.huber / np.sqrt(np.maximum(z2, 1e-12))), 0.0)
-            x, info = self._step(x, r - pm, jac, w / sig2[:, None])
+            x_new, info_new = self._step(x, r - pm, jac, w / sig2[:, None])
+            act = new | (it < self.iterations)
+            x = np.where(act[:, None], x_new, x)
+            if it == 0:
+                info, keep_w, keep_k, keep_s = info_new, w, kept, sig2
+            info = np.where(act[:, None, None], info_new, info)
+            keep_w = np.where(act[:, None], w, keep_w)
+            keep_k = np.where(act[:, None], kept, keep_k)
+            keep_s = np.where(act, sig2, keep_s)
+        w, kept, sig2 = keep_w, keep_k, keep_s
         cov = np.linalg.inv(info)
         kk = np.exp(x[:, 6])
         scale = np.ones((rows.size, 7))

@@ -138,8 +138,9 @@ def _period(s: np.ndarray, mask: np.ndarray, dt: np.ndarray) -> np.ndarray:
     stamps cluster best (largest mean resultant of exp(2 pi i s / dt)): robust to the
     delays and to dropped frames, which a median interval is not at 1 ms jitter on 4 ms."""
     cand = dt[:, None] * (1.0 + np.linspace(-SEARCH, SEARCH, SEARCH_N))[None, :]  # (N, C)
-    cols = np.nonzero(mask.any(axis=0))[0]
-    width = int(cols[-1]) + 1 if cols.size else 0  # masked entries lie in the first columns
+    # the first SEED finite stamps lie in the first SEED columns unless NaN precede them; a
+    # width independent of the other rows keeps every row's numbers those of the row alone
+    width = SEED if not mask[:, SEED:].any() else mask.shape[1]
     ph = 2.0 * np.pi * s[:, None, :width] / cand[:, :, None]  # (N, C, width)
     m = mask[:, None, :width]
     r = np.abs(np.sum(np.where(m, np.cos(ph), 0.0), axis=2) + 1j * np.sum(
