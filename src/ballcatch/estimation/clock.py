@@ -19,8 +19,10 @@ capture instants from the stamps alone:
    the delay;
 4. **fallback**: when the stamps do not look like a regular clock — fewer
    than ``min_samples`` samples, the residuals' spread (the 75 % quantile of
-   |residual − median|) above ``max_spread`` x dt, or a frame step above
-   ``max_step`` frames — the raw stamps are returned unchanged.
+   |residual − median|) above ``max_spread`` x dt, the residuals' phases
+   2π r/dt not clustered (mean resultant length below ``min_resultant``:
+   about 0.6 for 1 ms delays at 250 Hz, ~1/√M for stamps without a
+   clock), or a frame step above ``max_step`` frames — the raw stamps are returned unchanged.
 
 Arrays: ``stamps`` ``(N, W)`` s per row (trial or flight), increasing, NaN
 padding at the end (or, online, at the start: any NaN entries are ignored);
@@ -47,6 +49,7 @@ ENVELOPE = 0.1
 MIN_SAMPLES = 6
 MAX_SPREAD = 0.35
 MAX_STEP = 8
+MIN_RESULTANT = 0.45
 #: Each stage covers this many times the samples of the one before.
 GROWTH = 1.4
 #: Candidate periods of the first stage: the median interval x (1 +- SEARCH), SEARCH_N values.
@@ -79,8 +82,9 @@ def capture_times(stamps: np.ndarray, **params) -> tuple[np.ndarray, np.ndarray]
 
 
 def capture_offsets(stamps: np.ndarray, *, seed: int = SEED, outlier: float = OUTLIER,
-                  envelope: float = ENVELOPE, min_samples: int = MIN_SAMPLES,
-                  max_spread: float = MAX_SPREAD, max_step: int = MAX_STEP
+                    envelope: float = ENVELOPE, min_samples: int = MIN_SAMPLES,
+                    max_spread: float = MAX_SPREAD, max_step: int = MAX_STEP,
+                    min_resultant: float = MIN_RESULTANT
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`capture_times` relative to each row's first finite stamp: ``(rel (N, W) s, first
     (N,) s, regular (N,))`` — exact differences for clocks near 1.7e9 s."""
@@ -126,7 +130,10 @@ def capture_offsets(stamps: np.ndarray, *, seed: int = SEED, outlier: float = OU
         spread = np.nanquantile(np.abs(res - med[:, None]), 0.75, axis=1)
     steps = np.diff(np.where(fin, n, np.nan), axis=1)
     big_step = np.any(np.isfinite(steps) & (steps > max_step), axis=1)
+    ph = 2.0 * np.pi * np.where(fin, res, 0.0) / dt[:, None]
+    resultant = np.abs(np.sum(np.where(fin, np.exp(1j * ph), 0.0), axis=1)) / np.maximum(count, 1)
     regular = (count >= min_samples) & (spread <= max_spread * dt) & ~big_step
+    regular &= resultant >= min_resultant
     regular &= np.isfinite(low) & np.isfinite(spread)
     rel = a[:, None] + np.where(np.isfinite(low), low, 0.0)[:, None] + n * dt[:, None]
     out = np.where(regular[:, None], rel, s)

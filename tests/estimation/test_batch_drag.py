@@ -1,0 +1,112 @@
+"""The regular-clock model (estimation.clock) and the windowed batch fit (batch-drag)."""
+
+import numpy as np
+import pytest
+
+from ballcatch.estimation import make_estimator
+from ballcatch.estimation.batch_drag import BatchDragFit
+from ballcatch.estimation.clock import capture_offsets, capture_times, capture_times_1d
+from ballcatch.estimation.flights import fit_flight
+from ballcatch.throws.drag import BALLS
+from ballcatch.throws.hand import HandThrow
+
+KT = BALLS["tennis"].k
+
+
+def _stamps(rng, rate=230.0, n=150, jitter=1e-3, loss=0.02, clock=1.7e9):
+    """Capture instants (regular clock, frames lost) and their receive stamps (+ delay)."""
+    cap = np.arange(n) / rate
+    cap = cap[rng.random(n) >= loss]
+    stamp = cap + np.abs(rng.normal(0.0, jitter, cap.size))
+    return cap, clock + np.maximum.accumulate(stamp)
+
+
+def test_clock_recovers_capture_times():
+    rng = np.random.default_rng(11)
+    errs, raw = [], []
+    for rate in (120.0, 180.0, 250.0):
+        for _ in range(4):
+            cap, st = _stamps(rng, rate=rate)
+            rel, first, regular = capture_offsets(st[None])
+            assert regular[0]
+            e = rel[0] + (first[0] - 1.7e9) - cap  # capture times up to one constant
+            errs.append(e - np.median(e))
+            r = st - 1.7e9 - cap
+            raw.append(r - np.median(r))
+    errs, raw = np.concatenate(errs), np.concatenate(raw)
+    # delays of 1 ms scale: the raw stamps are off by > 0.3 ms in about half the samples
+    assert np.mean(np.abs(raw) > 3e-4) > 0.4
+    assert np.median(np.abs(errs)) < 5e-5 and np.mean(np.abs(errs) < 5e-4) > 0.98
+    # the lower envelope: the recovered times are the capture instants + a small offset
+    cap, st = _stamps(np.random.default_rng(3))
+    out = capture_times_1d(st) - 1.7e9
+    assert 0.0 <= np.median(out - cap) < 3e-4
+
+
+def test_clock_falls_back_to_raw_stamps():
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        st = 100.0 + np.cumsum(rng.uniform(0.01, 0.05, 40))  # no regular clock behind these
+        out, regular = capture_times(st[None])
+        assert not regular[0]
+        np.testing.assert_array_equal(out[0], st)
+    short, reg = capture_times(st[None, :4])
+    assert not reg[0] and np.array_equal(short[0], st[:4])
+    with pytest.raises(ValueError, match="stamps"):
+        capture_times(st)
+
+
+def _flight(rng, k, pre=0.0, rate=200.0, dur=0.6, noise=0.0015, jitter=0.0):
+    v = np.array([0.5, -5.6, 3.4])
+    throw = HandThrow(t_r=0.0, p_r=np.array([0.1, 2.4, 1.5]), v_r=v,
+                      gravity=np.array([0.0, 0.0, -9.81]), k=k)
+    cap = -pre + np.arange(int((pre + dur) * rate)) / rate
+    truth = throw.ball(cap)
+    stamp = 1.7e9 + cap + np.abs(rng.normal(0.0, jitter, cap.size))
+    return np.maximum.accumulate(stamp), truth + rng.normal(0.0, noise, truth.shape), throw
+
+
+def _error(t, p, throw, cut, **params):
+    """Error (m) 0.4 s after the cut of the prediction from the samples up to the cut."""
+    pred = fit_flight(t, p, "batch-drag", until=t[0] + cut, **params)
+    tq = t[0] + cut + 0.4
+    truth = throw.ball(np.array([tq - 1.7e9]))[0]
+    return float(np.linalg.norm(pred.positions(np.array([tq]))[0] - truth))
+
+
+def test_noise_free_flight_recovers_k_and_the_path():
+    rng = np.random.default_rng(0)
+    k = 1.6 * KT
+    t, p, throw = _flight(rng, k, noise=0.0)
+    est = BatchDragFit(sigma=1e-3)
+    est.reset(1)
+    for j in range(int(0.3 * 200)):
+        est.update(t[j:j + 1], p[j:j + 1], np.array([True]))
+    assert est.k[0] == pytest.approx(k, rel=1e-3)
+    assert _error(t, p, throw, 0.3, sigma=1e-3) < 3e-3  # quadratic prediction over the window
+
+
+def test_release_phase_and_jitter_are_handled():
+    """The hand's push (0.06 s) and 1 ms receive delays: trimming and the clock model cut the
+    error; measured over 6 seeded flights (each correction alone is tested)."""
+    full, no_trim, no_clock = [], [], []
+    for seed in range(6):
+        rng = np.random.default_rng(100 + seed)
+        t, p, throw = _flight(rng, 2.0 * KT, pre=0.06, jitter=1e-3)
+        full.append(_error(t, p, throw, 0.25))
+        no_trim.append(_error(t, p, throw, 0.25, trim_span=0.0))
+        no_clock.append(_error(t, p, throw, 0.25, clock=False))
+    assert np.median(full) < 0.03
+    assert np.median(no_trim) > 2 * np.median(full)
+    assert np.median(no_clock) > np.median(full)
+
+
+def test_registry_and_bad_parameters():
+    est = make_estimator("batch-drag", k=0.03, k_log_std=0.5, window=32)
+    assert isinstance(est, BatchDragFit) and est.k_prior == 0.03 and est.window == 32
+    for bad in ({"k": 0.0}, {"k_log_std": -1.0}, {"window": 4}, {"iterations": 0},
+                {"sigma": 0.0}, {"trim_span": -0.1}, {"min_samples": 200}):
+        with pytest.raises(ValueError):
+            make_estimator("batch-drag", **bad)
+    with pytest.raises(ValueError, match="batch-drag"):
+        make_estimator("batch-drag", nonsense=1)
