@@ -13,15 +13,18 @@ count, so the scores compare like with like; the scores decay with the
 time constant ``memory`` (0.15 s), so the errors of predictions made from a
 release-phase start, which all candidates share, fade. The prediction of
 ``auto`` is, per trial, that of the first candidate (the default, the
-adaptive drag filter) unless another one's score is below ``margin`` (0.5) x
-the default's — then the best-scored one's.
+windowed batch fit ``batch-drag``) unless another one's score is below
+``margin`` (0.5) x the default's — then the best-scored one's. The other
+candidates: the adaptive drag EKF and two drag-free fits (``kf+gate``, ``ls``)
+for balls with little drag.
 
 Measured (benchmarks/bench_real_flights.py, docs/real_flights.md): on the
 synthetic artefact set and the shared bags the default is (nearly) never
-beaten by that margin, so ``auto`` equals ``ekf-drag-adapt+gate`` there; a
+beaten by that margin, so ``auto`` (nearly) equals ``batch-drag`` there; a
 pure best-score selection (``margin=1``) was worse on the synthetic set
-(0.117 vs 0.057 m median at 0.25 s), because lead-time errors made early in a
-flight are dominated by the release phase rather than by the model.
+(0.117 vs 0.057 m median at 0.25 s, with the EKF as default), because
+lead-time errors made early in a flight are dominated by the release phase
+rather than by the model.
 
 A wrong model shows up in the lead-time errors: they measure exactly what the
 strategies use (the path some time ahead), so the selection tracks the best

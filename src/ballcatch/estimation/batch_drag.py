@@ -37,7 +37,9 @@ state and covariance.
 
 Cost per frame: ``iterations`` x (samples in the window) RK4 steps with
 sensitivities, plus the clock fit and one drag-filter prediction
-(docs/estimation.md).
+(docs/estimation.md). ``every`` = m refits a trial only at every m-th sample
+(in between its state is propagated to the new stamp, the sample is stored
+for the next refit): about m times cheaper.
 """
 
 from __future__ import annotations
@@ -77,7 +79,7 @@ class BatchDragFit(SampleCounters):
                  window: int = WINDOW, iterations: int = ITERATIONS, huber: float = HUBER,
                  trim_span: float = TRIM_SPAN, trim_z2: float = TRIM_Z2,
                  trim_margin: float = TRIM_MARGIN, clock: bool = True,
-                 min_samples: int = 4, max_step: float = MAX_STEP, g: float = G,
+                 min_samples: int = 4, every: int = 1, max_step: float = MAX_STEP, g: float = G,
                  **prediction):
         for name, val in (("k", k), ("k_log_std", k_log_std), ("sigma_floor", sigma_floor),
                           ("huber", huber), ("trim_z2", trim_z2), ("max_step", max_step)):
@@ -89,7 +91,7 @@ class BatchDragFit(SampleCounters):
             if not (np.isfinite(val) and val >= 0):
                 raise ValueError(f"{name} must be >= 0 s, got {val!r}")
         for name, val, lo in (("window", window, 8), ("iterations", iterations, 1),
-                              ("min_samples", min_samples, 4)):
+                              ("every", every, 1), ("min_samples", min_samples, 4)):
             if not (isinstance(val, (int, np.integer)) and val >= lo):
                 raise ValueError(f"{name} must be an integer >= {lo}, got {val!r}")
         if min_samples > window:
@@ -100,6 +102,7 @@ class BatchDragFit(SampleCounters):
         self.trim_span, self.trim_z2, self.clock = float(trim_span), float(trim_z2), bool(clock)
         self.trim_margin = float(trim_margin)
         self.min_samples, self.max_step, self.g = int(min_samples), float(max_step), float(g)
+        self.every = int(every)
         try:
             self._path = DragFilter("tennis", estimate_k=True, g=g, **prediction)
         except TypeError as exc:
@@ -145,7 +148,8 @@ class BatchDragFit(SampleCounters):
         adv = use & self._init
         self._advance(adv, t)
         self._t = np.where(use, t, self._t)
-        rows = np.nonzero(use & (self._count >= self.min_samples))[0]
+        due = (self._n - self.min_samples) % self.every == 0
+        rows = np.nonzero(use & (self._count >= self.min_samples) & (due | ~self._init))[0]
         if rows.size:
             self._refit(rows)
 
