@@ -110,3 +110,22 @@ def test_registry_and_bad_parameters():
             make_estimator("batch-drag", **bad)
     with pytest.raises(ValueError, match="batch-drag"):
         make_estimator("batch-drag", nonsense=1)
+
+
+def test_artefact_flights_reach_the_issue_target():
+    """Artefact flights other than the benchmark's (seed 5, not 1), each fed in its own frame
+    with its true gravity vector: the error at the last sample after 0.25 s meets issue 13's
+    median target (<= 0.03 m; measured 0.028) and has p90 <= 0.08 m (measured 0.073: this
+    seed's tail is above the benchmark's 0.054, docs/real_flights.md)."""
+    from ballcatch.estimation.flights import predictions_at
+    from ballcatch.throws.artefacts import artefact_flights
+
+    a = artefact_flights(24, seed=5)
+    m = np.sum(np.isfinite(a.t), axis=1)
+    last = a.t[np.arange(24), m - 1]
+    errs = []
+    for f in range(24):
+        pr = predictions_at("batch-drag", a.t[f:f + 1], a.xyz[f:f + 1],
+                            a.t[f:f + 1, :1] + 0.25, gravity=a.gravity[f])[0]
+        errs.append(np.linalg.norm(pr.positions(last[f:f + 1])[0] - a.truth[f, m[f] - 1]))
+    assert np.median(errs) <= 0.03 and np.percentile(errs, 90) <= 0.08
