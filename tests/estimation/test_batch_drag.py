@@ -105,7 +105,8 @@ def test_registry_and_bad_parameters():
     est = make_estimator("batch-drag", k=0.03, k_log_std=0.5, window=32)
     assert isinstance(est, BatchDragFit) and est.k_prior == 0.03 and est.window == 32
     for bad in ({"k": 0.0}, {"k_log_std": -1.0}, {"window": 4}, {"iterations": 0},
-                {"sigma": 0.0}, {"trim_span": -0.1}, {"min_samples": 200}):
+                {"sigma": 0.0}, {"trim_span": -0.1}, {"min_samples": 200}, {"every": 0},
+                {"trim_margin": -1.0}):
         with pytest.raises(ValueError):
             make_estimator("batch-drag", **bad)
     with pytest.raises(ValueError, match="batch-drag"):
@@ -129,3 +130,17 @@ def test_artefact_flights_reach_the_issue_target():
                             a.t[f:f + 1, :1] + 0.25, gravity=a.gravity[f])[0]
         errs.append(np.linalg.norm(pr.positions(last[f:f + 1])[0] - a.truth[f, m[f] - 1]))
     assert np.median(errs) <= 0.03 and np.percentile(errs, 90) <= 0.08
+
+
+def test_fit_flight_capture_times_help_a_per_frame_filter():
+    """fit_flight(capture=True): the kf fed recovered capture times errs less than on the
+    raw receive stamps (1 ms delays at 200 Hz; 5 seeded drag-free flights)."""
+    raw, cap = [], []
+    for seed in range(5):
+        rng = np.random.default_rng(200 + seed)
+        t, p, throw = _flight(rng, 0.0, jitter=1e-3)
+        truth = throw.ball(np.array([0.7]))[0]
+        for out, flag in ((raw, False), (cap, True)):
+            pred = fit_flight(t, p, "kf", until=t[0] + 0.25, capture=flag)
+            out.append(np.linalg.norm(pred.positions(np.array([1.7e9 + 0.7]))[0] - truth))
+    assert np.median(cap) < 0.7 * np.median(raw)

@@ -124,13 +124,22 @@ def fit_flights(estimator: str | Estimator, t: np.ndarray, xyz: np.ndarray,
 
 
 def fit_flight(t: np.ndarray, xyz: np.ndarray, estimator: str | Estimator = "auto",
-               until: float | None = None, **params) -> Prediction:
+               until: float | None = None, *, capture: bool = False, **params) -> Prediction:
     """Fit one flight: ``t`` ``(M,)`` s, ``xyz`` ``(M, 3)`` m; a Prediction with N = 1.
 
     ``estimator``: a registered name (with keyword ``params``, e.g.
     ``gravity=``) or an instance. ``until`` (s): use only samples at or before it.
+    ``capture``: first map the receive stamps of the *whole* flight to capture times
+    (:func:`ballcatch.estimation.clock.capture_times_1d`; unchanged where they do not look
+    like a regular clock) — for the per-frame filters, which cannot revise a stamp once
+    used (``batch-drag`` does this itself, causally, on its window); ``until`` then
+    refers to the capture times. Offline: the stamps after ``until`` inform the clock fit.
     """
     t, xyz = np.asarray(t, dtype=float), np.asarray(xyz, dtype=float)
     if t.ndim != 1 or xyz.shape != (t.size, 3):
         raise ValueError(f"need t (M,) and xyz (M, 3), got {t.shape} and {xyz.shape}")
+    if capture:
+        from ballcatch.estimation.clock import capture_times_1d
+
+        t = capture_times_1d(t)
     return fit_flights(estimator, t[None], xyz[None], None if until is None else [until], **params)
