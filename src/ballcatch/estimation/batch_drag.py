@@ -19,7 +19,8 @@ noisy early states, and lets the three corrections below revise the past:
   Σ (``trim_z2`` − z²)) is dropped; at least ``min_samples`` stay;
 * **outliers**: Huber weights on the 3-D residual at ``huber`` σ. σ is
   ``sigma`` or estimated robustly every frame (median of |r|² over the later
-  half of the kept samples / 2.366, the χ²₃ median; floored at ``sigma_floor``).
+  half of the kept samples / 2.366, the χ²₃ median, times 3n/(3n − 7) for the
+  fitted parameters; floored at ``sigma_floor``).
 
 **Prior on k** (``k``, ``k_log_std``): log-normal, median ``k`` (default 1.6 x
 the tennis preset) and σ(log k) = 0.25 — about 1.0–2.6 x tennis at ±2σ, the
@@ -284,7 +285,10 @@ class BatchDragFit(SampleCounters):
             late = kept & (rank > 0.5 * kept.sum(axis=1, keepdims=True))
             with np.errstate(all="ignore"):
                 med = np.nanmedian(np.where(late, d2, np.nan), axis=1)
-            sig2 = np.where(np.isfinite(med), med / CHI2_3_MEDIAN, self.sigma_floor**2)
+            # residuals of a 7-parameter fit are smaller than the noise: E|r|² = σ²(3n − 7)/n
+            n_k = np.maximum(kept.sum(axis=1), 3)
+            dof = (3.0 * n_k) / np.maximum(3.0 * n_k - 7.0, 1.0)
+            sig2 = np.where(np.isfinite(med), dof * med / CHI2_3_MEDIAN, self.sigma_floor**2)
             sig2 = np.maximum(sig2, self.sigma_floor**2)
         return np.where(fin, d2 / sig2[:, None], 0.0), sig2
 

@@ -22,7 +22,13 @@ capture instants from the stamps alone:
    |residual − median|) above ``max_spread`` x dt, the residuals' phases
    2π r/dt not clustered (mean resultant length below ``min_resultant``:
    about 0.6 for 1 ms delays at 250 Hz, ~1/√M for stamps without a
-   clock), or a frame step above ``max_step`` frames — the raw stamps are returned unchanged.
+   clock), or a frame step above ``max_step`` frames — the raw stamps are returned unchanged;
+5. and they are also kept when the spread is below ``min_jitter`` (0.45 ms, ~3 mm at
+   6 m/s): such stamps are good enough, and their error need not be a delay — the
+   simulator's frames, for one, are capture instants quantised to its 1 ms physics grid
+   (±0.5 ms, symmetric), which the delay model would turn into a systematic error (it
+   cost `auto` 17 of 130 noise-free catches at 120 Hz). Receive stamps with a third of
+   the intervals > 1 ms off (issue 13's recordings) spread ~0.6 ms.
 
 Arrays: ``stamps`` ``(N, W)`` s per row (trial or flight), increasing, NaN
 padding at the end (or, online, at the start: any NaN entries are ignored);
@@ -50,6 +56,8 @@ MIN_SAMPLES = 6
 MAX_SPREAD = 0.35
 MAX_STEP = 8
 MIN_RESULTANT = 0.45
+#: Stamps whose residual spread is below this (s) are kept as they are (see the docstring).
+MIN_JITTER = 0.45e-3
 #: Each stage covers this many times the samples of the one before.
 GROWTH = 1.4
 #: Candidate periods of the first stage: the median interval x (1 +- SEARCH), SEARCH_N values.
@@ -84,7 +92,7 @@ def capture_times(stamps: np.ndarray, **params) -> tuple[np.ndarray, np.ndarray]
 def capture_offsets(stamps: np.ndarray, *, seed: int = SEED, outlier: float = OUTLIER,
                     envelope: float = ENVELOPE, min_samples: int = MIN_SAMPLES,
                     max_spread: float = MAX_SPREAD, max_step: int = MAX_STEP,
-                    min_resultant: float = MIN_RESULTANT
+                    min_resultant: float = MIN_RESULTANT, min_jitter: float = MIN_JITTER
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`capture_times` relative to each row's first finite stamp: ``(rel (N, W) s, first
     (N,) s, regular (N,))`` — exact differences for clocks near 1.7e9 s."""
@@ -134,6 +142,7 @@ def capture_offsets(stamps: np.ndarray, *, seed: int = SEED, outlier: float = OU
     resultant = np.abs(np.sum(np.where(fin, np.exp(1j * ph), 0.0), axis=1)) / np.maximum(count, 1)
     regular = (count >= min_samples) & (spread <= max_spread * dt) & ~big_step
     regular &= resultant >= min_resultant
+    regular &= spread >= min_jitter  # too little jitter to be worth a model
     regular &= np.isfinite(low) & np.isfinite(spread)
     rel = a[:, None] + np.where(np.isfinite(low), low, 0.0)[:, None] + n * dt[:, None]
     out = np.where(regular[:, None], rel, s)
