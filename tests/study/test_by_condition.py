@@ -14,7 +14,8 @@ from ballcatch.study.tables import design_delays
 
 @pytest.mark.parametrize(("noise", "drag", "expected"), [
     (0.0, "none", "ls"), (0.01, "none", "kf-q0"), (0.025, "none", "kf-q0"),
-    (0.0, "tennis", "auto"), (0.025, "tennis", "auto"), (0.01, "foam", "auto")])
+    (0.0, "tennis", "ekf-drag-adapt+gate"), (0.025, "tennis", "ekf-drag-adapt+gate"),
+    (0.01, "foam", "ekf-drag-adapt+gate")])
 def test_the_rule(noise, drag, expected):
     assert cell_estimator(BY_CONDITION, noise, drag) == expected
     assert cell_estimator("kf", noise, drag) == "kf"  # any other level is itself

@@ -59,19 +59,23 @@ def drag_of(name: str) -> str | None:
 
 #: The study's estimator level resolved per condition (:func:`cell_estimator`).
 BY_CONDITION = "by-condition"
+#: What ``by-condition`` runs when the ball has drag.
+DRAG_DEFAULT = "ekf-drag-adapt+gate"
 
 
 def cell_estimator(estimator: str, noise: float, drag: str = "none") -> str:
     """The registered estimator a cell runs. Any name but :data:`BY_CONDITION` is itself;
-    ``by-condition`` is the rule of docs/interception.md: with drag the drag-aware bank
-    ``auto``; without drag least squares (``ls``) noise-free — exact, and first to predict
-    (3 samples) — and under noise the Kalman filter without process noise (``kf-q0``: the
-    drag-free model is exact, its recursive update weighs every sample, its covariance is
-    meaningful from the first 4-sample fit on)."""
+    ``by-condition`` is the rule of docs/interception.md: with drag the gated drag-adapting
+    EKF (``ekf-drag-adapt+gate``, the drag constant estimated per ball; ``auto``'s batch fit,
+    built for millimetre motion capture, catches fewer at camera noise and its 3-sample
+    start adds throws it cannot catch); without drag least squares (``ls``) noise-free —
+    exact, and first to predict (3 samples) — and under noise the Kalman filter without
+    process noise (``kf-q0``: the drag-free model is exact, its recursive update weighs
+    every sample, its covariance is meaningful from the first 4-sample fit on)."""
     if estimator != BY_CONDITION:
         return estimator
     if drag not in (None, "none"):
-        return "auto"
+        return DRAG_DEFAULT
     return "ls" if float(noise) == 0.0 else "kf-q0"
 
 
