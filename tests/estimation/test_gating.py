@@ -22,7 +22,7 @@ def test_thresholds_against_tables():
 
 def test_gate_option():
     assert gate_probability(None) is None and gate_probability(False) is None
-    assert gate_probability(True) == DEFAULT_GATE == 0.999
+    assert gate_probability(True) == DEFAULT_GATE == 0.9999
     assert gate_probability(0.99) == 0.99
     for bad in (0.0, 1.0, "x", 1.5):
         with pytest.raises(ValueError, match="gate"):
@@ -80,7 +80,7 @@ def test_gross_outliers_are_gated(plain, gated, drag):
     assert e_gated_clean < 1.1 * e_clean
     n_out = out.sum()
     assert n_out <= n_gated.sum() <= n_out + 0.01 * out.size
-    assert n_false.sum() <= 0.01 * out.size  # good samples lost: about 0.1 %
+    assert n_false.sum() <= 0.01 * out.size  # good samples lost: about 0.01 %
 
 
 def test_gated_wrapper_counts_and_delegates():
@@ -97,7 +97,7 @@ def test_gated_wrapper_counts_and_delegates():
         est.update(np.full(n, t[k]), meas, np.ones(n, bool))
     assert np.all(est.n_rejected == bad)
     assert np.all(est.n_samples + est.n_gated + est.n_rejected == len(t))
-    # Every outlier gated (known sigma: chi-square gate); a few good samples too (0.1 %).
+    # Every outlier gated (known sigma: chi-square gate); a few good samples too (0.01 %).
     n_out = out[:, ~bad].sum(axis=0)
     assert np.all(est.n_gated[~bad] >= n_out)
     assert (est.n_gated[~bad] - n_out).sum() <= 0.005 * out.size

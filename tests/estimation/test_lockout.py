@@ -32,11 +32,14 @@ def _final_error(est, t, meas, p0, v, ahead=0.3):
 
 
 def test_the_old_gate_locks_out():
-    # Without restarts the 4-sample start on the release phase gates 24 of the 31 samples.
+    # Without restarts the 4-sample start on the release phase gates 24 of the 31 samples
+    # (the old gate probability 0.999; 23 with today's 0.9999).
     t, meas, p0, v = _release_throw(0)
-    est = make_estimator("kf+gate", restart_after=None)
+    est = make_estimator("kf+gate", restart_after=None, gate=0.999)
     err = _final_error(est, t, meas, p0, v)
     assert est.n_gated[0] == 24
+    wider = make_estimator("kf+gate", restart_after=None)
+    assert _final_error(wider, t, meas, p0, v) > 0.3 and wider.n_gated[0] == 23
     assert err > 0.3  # metres off; kf alone: ~1 mm
     assert _final_error(make_estimator("kf"), t, meas, p0, v) < 0.01  # 0.3 s ahead: ~5 mm
 
@@ -44,14 +47,15 @@ def test_the_old_gate_locks_out():
 @pytest.mark.parametrize("name", GATED)
 def test_gated_within_ten_percent_of_ungated(name):
     plain = name[: -len("+gate")]
-    e_gate, e_plain, restarts = [], [], 0
+    e_gate, e_plain = [], []
     for seed in range(8):
         t, meas, p0, v = _release_throw(seed)
         est = make_estimator(name)
         e_gate.append(_final_error(est, t, meas, p0, v))
         e_plain.append(_final_error(make_estimator(plain), t, meas, p0, v))
-        restarts += int(est.n_restarts[0])
-    assert restarts >= 8  # every flight restarted at least once
+        # never locked out: the flight restarted, or its gate let the samples in (a
+        # lock-out gates 23-24 of the 31)
+        assert est.n_restarts[0] >= 1 or est.n_gated[0] <= 6, (seed, est.n_gated[0])
     assert np.mean(e_gate) <= 1.1 * np.mean(e_plain) + 1e-4
 
 

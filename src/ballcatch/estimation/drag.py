@@ -98,7 +98,7 @@ class DragFilter(SampleCounters, RestartOnStreak):
     ``drop`` (m), ``horizon`` (s),
     ``fallback`` (s), ``path_step`` (s): the prediction window and its
     sampling. ``keep_path``: store the propagated path in the prediction.
-    ``gate``: chi-square gate probability (True = 0.999, None = off).
+    ``gate``: chi-square gate probability (True = 0.9999, None = off).
     """
 
     def __init__(self, ball: str | DragModel = "tennis", *, estimate_k: bool = False,

@@ -8,7 +8,7 @@ is known; when R is estimated from residuals with nu degrees of freedom, d²/3
 follows Fisher's F(3, nu) instead, whose quantile is much larger for small nu
 (the gate is then wide while the noise level is uncertain). A sample whose d²
 exceeds the ``probability`` quantile is *gated out*: not used, counted in
-``n_gated``. Good samples are lost at the rate 1 - probability (0.1 % by default).
+``n_gated``. Good samples are lost at the rate 1 - probability (0.01 % by default: the 0.9999 quantile, about 4.6 sd for 3 degrees of freedom).
 
 The gate cannot judge the samples that build the first fit (before a
 prediction exists): an outlier among them corrupts the start — and so does the
@@ -43,7 +43,7 @@ from ballcatch.estimation.initial_fit import PowerSums
 from ballcatch.throws.projectile import G
 
 #: Default gate probability: the share of good samples kept.
-DEFAULT_GATE = 0.999
+DEFAULT_GATE = 0.9999
 #: Smallest measurement variance (m², = (0.1 mm)²) a gate assumes: noise-free data
 #: would otherwise make d² a ratio of rounding errors.
 VARIANCE_FLOOR = 1e-8
@@ -148,7 +148,7 @@ class RestartOnStreak:
 
 
 def gate_probability(gate: float | bool | None) -> float | None:
-    """Normalise a ``gate=`` option: None/False -> off, True -> 0.999, p in (0, 1) -> p."""
+    """Normalise a ``gate=`` option: None/False -> off, True -> 0.9999, p in (0, 1) -> p."""
     if gate is None or gate is False:
         return None
     if gate is True:
@@ -194,7 +194,7 @@ def mahalanobis2_diag(e: np.ndarray, var: np.ndarray) -> np.ndarray:
 class Gated(RestartOnStreak):
     """Any estimator behind a chi-square gate.
 
-    ``inner``: the estimator. ``gate``: gate probability (True = 0.999).
+    ``inner``: the estimator. ``gate``: gate probability (True = 0.9999).
     The wrapper keeps its own free ballistic least-squares fit (degree 1, 1, 2)
     of the accepted samples. Its residuals give the measurement variance r
     (pooled over the axes, with the F threshold) unless ``sigma`` (m) is given

@@ -59,7 +59,7 @@ class KalmanFilter(SampleCounters, RestartOnStreak):
     ``sigma`` (m): per-axis measurement noise, or None to estimate it from the
     start fit's residuals. ``process_noise`` q (m²/s³). ``min_samples``: samples
     of the start fit (>= 2; >= 3 when sigma is estimated). ``gate``: chi-square
-    gate probability (True = 0.999, None = off; F(3, dof) quantile when sigma is
+    gate probability (True = 0.9999, None = off; F(3, dof) quantile when sigma is
     estimated). ``restart_after``: with a gate, restart a trial from its last
     that many consecutive gated samples (gating.RestartOnStreak; None = never).
     """

@@ -44,7 +44,7 @@ class RecursiveLeastSquares(SampleCounters, RestartOnStreak):
     ``forgetting``: lambda in (0, 1] per sample. ``g_known``: fix the z
     curvature at -g/2. ``min_samples``: batch-fitted samples before the
     recursion (>= the parameter count: 3, or 2 with ``g_known``). ``gate``:
-    chi-square gate probability (True = 0.999; None = off), see
+    chi-square gate probability (True = 0.9999; None = off), see
     :mod:`~ballcatch.estimation.gating`; the noise variance is J / dof.
     ``restart_after``: with a gate, restart after that many consecutive gated
     samples (gating.RestartOnStreak; None = never).
