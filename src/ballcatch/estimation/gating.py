@@ -8,7 +8,9 @@ is known; when R is estimated from residuals with nu degrees of freedom, d²/3
 follows Fisher's F(3, nu) instead, whose quantile is much larger for small nu
 (the gate is then wide while the noise level is uncertain). A sample whose d²
 exceeds the ``probability`` quantile is *gated out*: not used, counted in
-``n_gated``. Good samples are lost at the rate 1 - probability (0.01 % by default: the 0.9999 quantile, about 4.6 sd for 3 degrees of freedom).
+``n_gated``. Good samples are lost at the rate 1 - probability (0.01 % by default:
+the 0.9999 quantile, about 4.6 sd for 3 degrees of freedom; 0.999 until 2026-12-18 cut
+the samples a drag-free model drifts from on a dragged ball, docs/real_flights.md).
 
 The gate cannot judge the samples that build the first fit (before a
 prediction exists): an outlier among them corrupts the start — and so does the
