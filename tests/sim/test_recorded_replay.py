@@ -52,3 +52,19 @@ def test_replayed_flight_is_the_fitted_path_within_the_fit_residual():
     assert idx == sorted(set(idx)) and len(idx) >= 0.9 * min(len(trial.tau), len(t_frames))
     lag = t_frames[valid] - trial.tau[idx]
     assert np.all(lag >= -1e-9) and np.all(lag < 1.0 / trial.rate + 2e-3)
+
+
+def test_recorded_samples_keep_their_own_stamps():
+    trial = recorded_trial(_recorded_set(), 0)
+    hook = trial.measurements()
+    frames = np.arange(0.0, trial.tau[-1] + 0.05, 1.0 / trial.rate)
+    stamps = []
+    for k, t in enumerate(frames):
+        p, valid, stamp = hook(k, float(t), None)
+        if valid[0]:
+            j = int(np.argmin(np.abs(trial.tau - stamp[0])))
+            assert stamp[0] == trial.tau[j] and stamp[0] <= t + 1e-9
+            np.testing.assert_array_equal(p[0], trial.samples[j])
+            stamps.append(stamp[0])
+    # the recorded (jittered) times, not the frame grid: intervals vary as recorded
+    assert len(stamps) >= 0.9 * len(trial.tau) and np.ptp(np.diff(stamps)) > 1e-4

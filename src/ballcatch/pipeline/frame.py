@@ -146,16 +146,18 @@ def command(commander: Commander, target: Target, prediction: Prediction | None,
 
 
 def on_frame(state: PipelineState, t: float, measured: np.ndarray, valid: np.ndarray,
-             q: np.ndarray, active: np.ndarray | None = None, ee: np.ndarray | None = None
-             ) -> tuple[PipelineState, Command]:
+             q: np.ndarray, active: np.ndarray | None = None, ee: np.ndarray | None = None,
+             t_measured: float | np.ndarray | None = None) -> tuple[PipelineState, Command]:
     """One camera frame for every trial: measurements ``(N, 3)`` m taken at ``t`` s
     (``valid`` ``(N,)``), the arm at joints ``q`` ``(N, 3)`` rad (``ee`` its end-effector
     ``(N, 3)`` m, if the host has it: saves a forward kinematics); ``active`` ``(N,)``
     (default all): trials still running — an inactive trial's measurement is not used
-    and its command is HOLD."""
+    and its command is HOLD. ``t_measured`` (s, scalar or ``(N,)``): when the samples were
+    taken, if not at the frame instant (a recorded sample delivered at the next frame
+    keeps its own stamp); the strategy still decides at ``t``."""
     valid = np.asarray(valid, bool)
     if active is not None:
         valid = valid & active
-    perceive(state, t, measured, valid)
+    perceive(state, t if t_measured is None else t_measured, measured, valid)
     target, pred = decide(state, t, q, ee)
     return state, command(state.commander, target, pred, q, active)

@@ -180,7 +180,9 @@ def simulate_batch(
 
     ``log``: keep per-frame logs (memory O(frames x N); for plots and few trials).
     ``measurements``: optional override ``f(k, t, truth (N,3)) -> (p (N,3), valid (N,))``
-    replacing the noise model (e.g. a camera-in-the-loop detector).
+    replacing the noise model (e.g. a camera-in-the-loop detector); it may return a third
+    element, the samples' own times ``(N,)`` s, which the estimator then receives instead
+    of the frame instant (recorded flights).
     """
     n, dt, clock = len(batch), config.physics_step, config.clock
     t_end = end_times(batch, config)
@@ -208,14 +210,16 @@ def simulate_batch(
         hist_d[k] = norm(ball - arm.ee)
         hist_active[k] = active
         frames += active
+        t_meas = None
         if measurements is None:
             meas, valid = measure(ball, batch.seed, k, batch.noise,
                                   config.perception.drop_probability,
                                   config.perception.noise_kind)
         else:
-            meas, valid = measurements(k, t, ball)
+            meas, valid, *stamp = measurements(k, t, ball)
+            t_meas = stamp[0] if stamp else None
         q, ee = arm.q, arm.ee
-        state, cmd = on_frame(state, t, meas, valid, q, active, ee)
+        state, cmd = on_frame(state, t, meas, valid, q, active, ee, t_meas)
         qd = arm.execute(k, cmd, active, int(frame_step[k + 1] - step))
         if log:
             _log(logs, n, t, meas, valid, q, qd, ee, ball, cmd)

@@ -16,8 +16,11 @@ gravity −z) becomes one simulated trial:
   yet delivered whose time since the first sample is at or before the frame time
   (placed; plus Gaussian ``noise`` if asked), else no measurement. The camera
   rate is the recording's median rate, so the frames see the recorded samples
-  with their recorded spacing, gaps and release phase, each up to one frame
-  late (the simulator's frames are on a fixed clock).
+  with their recorded spacing, gaps and release phase, each delivered up to one
+  frame late (the simulator's frames are on a fixed clock) but with its **own
+  recorded time stamp**, which the estimator receives (so it meets the
+  recording's receive-time jitter). A sample overtaken within one frame by a
+  newer one is not delivered (one measurement per frame).
 
 The replay test checks that the simulator's true ball equals the recorded
 samples to within the fit residual.
@@ -80,10 +83,10 @@ class RecordedTrial:
         def measure(k: int, t: float, truth: np.ndarray):
             j = int(np.searchsorted(self.tau, t + 1e-9, side="right")) - 1
             if j < state["next"]:
-                return np.full((1, 3), np.nan), np.zeros(1, bool)
+                return np.full((1, 3), np.nan), np.zeros(1, bool), np.array([t])
             state["next"] = j + 1
             p = self.samples[j] + (rng.normal(0.0, noise, 3) if noise > 0 else 0.0)
-            return p[None], np.ones(1, bool)
+            return p[None], np.ones(1, bool), self.tau[j:j + 1].copy()
 
         return measure
 
