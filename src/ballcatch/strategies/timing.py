@@ -73,6 +73,26 @@ def perpendicular_variance(coef: np.ndarray, cov: np.ndarray | None, tau: np.nda
     return np.clip(np.sum(var, axis=-1) - np.where(speed2 > 0, along, 0.0), 0.0, None)
 
 
+#: 5-point Gauss-Hermite rule for E f(Z), Z ~ N(0, 1): (node, weight) pairs.
+GAUSS_HERMITE = ((0.0, 0.5333333333333333),
+                 (1.3556261799742658, 0.2220759220056126),
+                 (-1.3556261799742658, 0.2220759220056126),
+                 (2.8569700138728056, 0.011257411327720689),
+                 (-2.8569700138728056, 0.011257411327720689))
+
+
+def arrival_std(coef: np.ndarray, cov: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """``(N, K)`` s: sd of *when* the ball passes the predicted point at ``tau`` ``(N, K)``
+    (the along-path position sd divided by the predicted speed; 0 where it does not move).
+    ``coef`` ``(N, 3, 3)``, ``cov`` ``(N, 3, 3, 3)`` per axis."""
+    var = axis_variance(cov, tau)
+    vel = coef[:, None, :, 1] + 2.0 * tau[..., None] * coef[:, None, :, 2]
+    speed2 = np.sum(vel * vel, axis=-1)
+    safe = np.where(speed2 > 0, speed2, 1.0)
+    along = np.sum(vel * vel * var, axis=-1) / safe
+    return np.where(speed2 > 0, np.sqrt(np.clip(along, 0.0, None) / safe), 0.0)
+
+
 def capture_probability(reach: np.ndarray, perp_var: np.ndarray) -> np.ndarray:
     """P(|e| <= reach) for a perpendicular miss e ~ N(0, (perp_var/2) I₂).
 

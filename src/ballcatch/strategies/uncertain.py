@@ -53,9 +53,17 @@ from ballcatch.estimation.stability import STABLE_THRESHOLD
 from ballcatch.robot.arm import CYTON_DATA, ArmModel
 from ballcatch.strategies.base import ArmState, Target, joint_goal_target
 from ballcatch.strategies.interception import TimeAware
+from ballcatch.strategies.posterior import (
+    coefficient_samples,
+    expected_goal,
+    sample_goals,
+    standard_draws,
+)
 from ballcatch.strategies.predictive import path_samples
 from ballcatch.strategies.timing import (
+    GAUSS_HERMITE,
     WaitGate,
+    arrival_std,
     capture_probability,
     check_stability,
     perpendicular_variance,
@@ -69,6 +77,8 @@ INSET = 1e-3
 LOGISTIC = 1.702
 #: Weight of the margin (per s) beside the probability: breaks ties, never outweighs P.
 MARGIN_TIE = 1e-3
+#: Lateness scale (s) of the posterior goal's in-time probability (a logistic in L / scale).
+POSTERIOR_SCALE = 0.02
 
 
 class UncertainInterception(TimeAware):
@@ -81,6 +91,8 @@ class UncertainInterception(TimeAware):
                  capture_radius: float = CAPTURE_RADIUS, switch: float = 0.2,
                  slack: float = 1.0, kappa: float = 3.0,
                  max_outside: float = 0.1, outside_sigmas: float = 1.0, coast: bool = True,
+                 timing_error: bool = True, posterior_samples: int = 16,
+                 horizon: float = 0.2, posterior_margin: float = 0.1,
                  stability: str = "covariance",
                  stable_threshold: float = STABLE_THRESHOLD, stable_window: int | None = None):
         super().__init__(timing, samples=samples, refine=refine, sigma_weight=0.0, v_ref=v_ref,
@@ -98,6 +110,14 @@ class UncertainInterception(TimeAware):
             raise ValueError(f"outside_sigmas must be >= 0, got {outside_sigmas!r}")
         self.max_outside, self.outside_sigmas, self.coast = max_outside, outside_sigmas, bool(coast)
         self.stability = check_stability(stability)
+        if posterior_samples < 0 or posterior_samples % 2:
+            raise ValueError(f"posterior_samples must be even and >= 0, got {posterior_samples!r}")
+        for name, v in (("horizon", horizon), ("posterior_margin", posterior_margin)):
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be >= 0, got {v!r}")
+        self.timing_error, self.posterior_samples = bool(timing_error), int(posterior_samples)
+        self.horizon, self.posterior_margin = horizon, posterior_margin
+        self._z = standard_draws(self.posterior_samples)
 
     def reset(self, n: int, arm: ArmModel, rate: float, ee0: np.ndarray, *,
               max_speed: np.ndarray | None = None) -> None:
@@ -138,7 +158,12 @@ class UncertainInterception(TimeAware):
         margin, _, q_sol = self._evaluate(prediction, sel, q, t, tau, pts, valid)
         finite = np.isfinite(margin)
         m = np.where(finite, margin, 0.0)
-        prob = capture_probability(self.capture_radius + self.v_ref * m, var)
+        if self.timing_error and cov is not None:  # average over when the ball arrives
+            st = arrival_std(prediction.coef[sel], cov, tau)
+            prob = sum(w * capture_probability(self.capture_radius + self.v_ref * (m + z * st),
+                                               var) for z, w in GAUSS_HERMITE)
+        else:
+            prob = capture_probability(self.capture_radius + self.v_ref * m, var)
         # A path predicted outside the sphere is caught only if it truly passes within R of
         # it: the radial error (sd sqrt(var / 2)) must exceed d_out - R (logistic tail).
         excess = d_out - self.capture_radius
@@ -190,6 +215,12 @@ class UncertainInterception(TimeAware):
         point[sel] = pts[idx, k]
         when[sel] = tau[idx, k] + prediction.t_ref[sel]
         q_goal[sel] = q_sol[idx, k]
+        if self.posterior_samples and prediction.cov is not None and s_n:
+            ms = self.max_speed[sel]
+            cs = coefficient_samples(c, prediction.cov[sel], self._z)
+            g, w = sample_goals(self.arm, cs, prediction.t_ref[sel], q, ms, t, self._u)
+            q_goal[sel] = expected_goal(q, q_sol[idx, k], g, w, ms, t, horizon=self.horizon,
+                                        scale=POSTERIOR_SCALE, margin=self.posterior_margin)
         has[sel] = go_sel
         spare[sel] = np.where(np.isfinite(m_k), m_k, 0.0)
         if self.coast:  # no candidate this frame: keep heading for the last goal
