@@ -75,3 +75,4 @@ def test_expected_goal_follows_the_mass_of_the_sampled_paths():
 def test_bad_posterior_parameters_are_one_line_errors(bad):
     with pytest.raises(ValueError, match="must be"):
         make_strategy("uncertain", **bad)
+

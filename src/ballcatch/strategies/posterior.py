@@ -72,8 +72,12 @@ def sample_goals(arm, coef_s, t_ref, q, max_speed, t, u):
 
 
 def expected_goal(q, q_mean, goals, when, max_speed, t, *, horizon, scale, margin):
-    """``(S, 3)``: the candidate goal (mean's first, then the samples') most likely in time."""
-    cand = np.concatenate([q_mean[:, None], goals], axis=1)  # (S, C, 3)
+    """``(S, 3)``: the candidate goal (mean's first, then the samples') most likely in time.
+    ``goals`` ``(S, M, 3)`` and ``when`` ``(S, M)`` from :func:`sample_goals` (inf: no catch
+    on that path; it counts as late for every candidate)."""
+    # A sampled path with no catch offers no goal of its own: it stands in as the mean's.
+    own = np.where(np.isfinite(when)[..., None], goals, q_mean[:, None])
+    cand = np.concatenate([q_mean[:, None], own], axis=1)  # (S, C, 3)
     ms = max_speed[:, None]
     q_h = q[:, None] + np.clip(cand - q[:, None], -ms * horizon, ms * horizon)  # (S, C, 3)
     rem = np.max(np.abs(goals[:, None] - q_h[:, :, None]) / max_speed[:, None, None], axis=-1)
