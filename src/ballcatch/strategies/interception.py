@@ -42,6 +42,23 @@ from ballcatch.strategies.timing import WaitGate, check_stability
 FALLBACKS = ("best-effort", "hold")
 
 
+def reach_times(arm, pts: np.ndarray, q: np.ndarray, max_speed: np.ndarray):
+    """The fastest IK solution within the joint limits for points ``pts`` ``(S, K, 3)`` m
+    from joints ``q`` ``(S, 3)`` rad at joint speeds ``max_speed`` ``(S, 3)`` rad/s: its
+    reach time ``(S, K)`` s (inf where no solution lies within the limits) and joints
+    ``(S, K, 3)`` rad (all four IK solutions tried, each joint at its limit speed)."""
+    s_n, k_n = pts.shape[:2]
+    sols, sol_ok = ik_all(arm, pts, q1_hint=np.broadcast_to(q[:, None, 0], (s_n, k_n)))
+    sol_ok &= np.all((sols >= arm.q_min) & (sols <= arm.q_max), axis=-1)
+    ms = max_speed[:, None, None, :]
+    t_reach = np.max(np.abs(sols - q[:, None, None, :]) / ms, axis=-1)  # (S, K, 4)
+    t_reach = np.where(sol_ok, t_reach, np.inf)
+    best_sol = np.argmin(t_reach, axis=-1)  # (S, K)
+    t_reach = np.take_along_axis(t_reach, best_sol[..., None], axis=-1)[..., 0]
+    q_sol = np.take_along_axis(sols, best_sol[..., None, None], axis=-2)[..., 0, :]
+    return t_reach, q_sol
+
+
 class TimeAware:
     """Time-aware interception with per-frame replanning (batched)."""
 
@@ -81,16 +98,7 @@ class TimeAware:
 
     def _evaluate(self, prediction, sel, q, t, tau, pts, valid):
         """Score samples ``(S, K)``: margin (s), score, IK solution ``(S, K, 3)``."""
-        arm = self.arm
-        s_n, k_n = tau.shape
-        sols, sol_ok = ik_all(arm, pts, q1_hint=np.broadcast_to(q[:, None, 0], (s_n, k_n)))
-        sol_ok &= np.all((sols >= arm.q_min) & (sols <= arm.q_max), axis=-1)
-        ms = self.max_speed[sel][:, None, None, :]
-        t_reach = np.max(np.abs(sols - q[:, None, None, :]) / ms, axis=-1)  # (S, K, 4)
-        t_reach = np.where(sol_ok, t_reach, np.inf)
-        best_sol = np.argmin(t_reach, axis=-1)  # (S, K)
-        t_reach = np.take_along_axis(t_reach, best_sol[..., None], axis=-1)[..., 0]
-        q_sol = np.take_along_axis(sols, best_sol[..., None, None], axis=-2)[..., 0, :]
+        t_reach, q_sol = reach_times(self.arm, pts, q, self.max_speed[sel])
         t_ball = tau + prediction.t_ref[sel, None]
         margin = np.where(valid, (t_ball - t) - t_reach, -np.inf)
         score = margin - self.sigma_weight * self._sigma(prediction, sel, tau) / self.v_ref

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from ballcatch.estimation.base import Prediction
-from ballcatch.robot.ik import ik_all
+from ballcatch.strategies.interception import reach_times
 from ballcatch.strategies.predictive import path_samples
 
 
@@ -51,14 +51,8 @@ def sample_goals(arm, coef_s, t_ref, q, max_speed, t, u):
     ok, sel, tau, (px, py, pz), valid = path_samples(flat, arm, t, u)
     qq = np.repeat(q, m_n, axis=0)[sel]
     ms = np.repeat(max_speed, m_n, axis=0)[sel]
-    pts = np.stack((px, py, pz), axis=-1)
-    sols, sol_ok = ik_all(arm, pts, q1_hint=np.broadcast_to(qq[:, None, 0], tau.shape))
-    sol_ok &= np.all((sols >= arm.q_min) & (sols <= arm.q_max), axis=-1)
-    t_reach = np.max(np.abs(sols - qq[:, None, None, :]) / ms[:, None, None, :], axis=-1)
-    t_reach = np.where(sol_ok & valid[..., None], t_reach, np.inf)
-    b = np.argmin(t_reach, axis=-1)
-    t_reach = np.take_along_axis(t_reach, b[..., None], axis=-1)[..., 0]
-    q_sol = np.take_along_axis(sols, b[..., None, None], axis=-2)[..., 0, :]
+    t_reach, q_sol = reach_times(arm, np.stack((px, py, pz), axis=-1), qq, ms)
+    t_reach = np.where(valid, t_reach, np.inf)
     t_ball = tau + flat.t_ref[sel, None]
     margin = (t_ball - t) - t_reach
     k = np.argmax(margin, axis=1)
