@@ -206,3 +206,32 @@ def test_a_recorded_bag_played_into_rviz_shows_the_arm(roscore, tmp_path):
     assert without["arm"] < 30, without
     assert full["arm"] >= 300, (full, tail(tmp_path / "rviz.log"))
     assert full["view_rows"] > 300 and full["view_cols"] > 500, full
+
+
+def test_graph_restarts_an_rviz_that_died_on_its_own_once(roscore, rosnode, tmp_path,
+                                                           monkeypatch):
+    """RViz under Xvfb has segfaulted at startup (exit -11) about once in 30 graph starts: a
+    graph waiting for its nodes restarts the viewer once, and reports a second death."""
+    import os
+    import signal
+
+    from ballcatch.ros.processes import VirtualDisplay
+    from ballcatch.ros.runner import GraphConfig, GraphError, LiveGraph
+
+    with VirtualDisplay(log=tmp_path / "xvfb.log") as display:
+        monkeypatch.setenv("DISPLAY", display.display)
+        monkeypatch.setenv("LIBGL_ALWAYS_SOFTWARE", "1")
+        work = tmp_path / "graph"
+        with LiveGraph(GraphConfig(rviz=True), work) as graph:
+            first = graph.extra["rviz"]
+            os.kill(first.pid, signal.SIGSEGV)  # what the crash looks like to the parent
+            assert first.wait(timeout=30) == -signal.SIGSEGV
+            graph.wait_ready()
+            second = graph.extra["rviz"]
+            assert second.pid != first.pid and second.poll() is None
+            assert (work / "rviz.1.log").exists()
+            os.kill(second.pid, signal.SIGSEGV)
+            second.wait(timeout=30)
+            with pytest.raises(GraphError, match="rviz"):
+                graph.wait_ready(timeout=20)
+            assert graph.dead() == {"rviz": -signal.SIGSEGV}

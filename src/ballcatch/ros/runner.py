@@ -45,6 +45,9 @@ from ballcatch.ros.graph_config import (  # noqa: F401 (re-exported)
 )
 from ballcatch.ros.steps import latency_summary
 
+#: How many times a graph restarts an RViz that died on its own while the graph started.
+MAX_RVIZ_RESTARTS = 1
+
 
 class GraphError(RuntimeError):
     """The graph did not come up, or a throw did not finish."""
@@ -194,6 +197,7 @@ class LiveGraph:
         self.env: dict[str, str] = {}
         self.procs: dict[str, subprocess.Popen] = {}
         self.extra: dict[str, subprocess.Popen] = {}
+        self._rviz_starts = 0
         self.collector: _Collector | None = None
         self._next_id = int(time.time() * 1000) % 1_000_000_000
         self._saved_sim_time: object = None
@@ -247,10 +251,30 @@ class LiveGraph:
                 processes.robot_state_publisher_cmd(), self.env,
                 self.workdir / "robot_state_publisher.log")
         if self.cfg.rviz:
-            self.extra["rviz"] = processes.start(
-                processes.rviz_cmd(processes.rviz_config_path()), self.env,
-                self.workdir / "rviz.log")
+            self._start_rviz()
         self.wait_ready()
+
+    def _start_rviz(self) -> None:
+        n = self._rviz_starts
+        log = self.workdir / ("rviz.log" if n == 0 else f"rviz.{n}.log")
+        self.extra["rviz"] = processes.start(
+            processes.rviz_cmd(processes.rviz_config_path()), self.env, log)
+        self._rviz_starts += 1
+
+    def _revive_viewer(self) -> bool:
+        """Restart RViz once if it died on its own while the graph waits for its nodes (at
+        startup, after a node restart): it is a viewer, and under Xvfb with software OpenGL
+        it has been seen to segfault (exit -11) at startup about once in 30 graph starts.
+        A second death is reported (GraphError). Returns whether it was restarted."""
+        proc = self.extra.get("rviz")
+        if proc is None or proc.poll() is None or self._rviz_starts > MAX_RVIZ_RESTARTS:
+            return False
+        others = {k: v for k, v in self.dead().items() if k != "rviz"}
+        if others:
+            return False
+        processes.stop(self.extra.pop("rviz"))
+        self._start_rviz()
+        return True
 
     def _init_rospy(self) -> None:
         import rospy
@@ -360,7 +384,12 @@ class LiveGraph:
     def wait_ready(self, timeout: float | None = None, pids: dict[str, int] | None = None) -> None:
         """Wait until every node's heartbeat shows its outputs connected."""
         timeout = self.ready_timeout if timeout is None else timeout
-        ok = self.collector.wait(lambda: self._edges_ok(pids) or bool(self.dead()), timeout)
+        deadline = time.monotonic() + timeout
+        while True:
+            ok = self.collector.wait(lambda: self._edges_ok(pids) or bool(self.dead()),
+                                     max(deadline - time.monotonic(), 0.0))
+            if not self._revive_viewer():
+                break
         if self.dead():
             raise GraphError(f"nodes exited: {self.dead()}; logs in {self.workdir}\n"
                              + self.log_tail())
