@@ -3,6 +3,7 @@
     python3 benchmarks/bench_real_flights.py [--bags DIR] [--throws SET.npz] [--synthetic 60]
                                              [--seed 1] [--estimators ls,kf,auto] [--release]
                                              [--gravity release|whole]
+                                             [--noise 0.0015] [--rate 120,250]
 
 Data sets:
 
@@ -47,7 +48,7 @@ import numpy as np
 from ballcatch.estimation import ESTIMATORS, align_to_minus_z
 from ballcatch.estimation.flights import pad_flights, predictions_at
 from ballcatch.estimation.release import release_from_ball
-from ballcatch.throws.artefacts import artefact_flights
+from ballcatch.throws.artefacts import ArtefactParams, artefact_flights
 from ballcatch.throws.flight_fit import fit_flight_model
 
 HORIZONS = (0.15, 0.25, 0.35)
@@ -72,8 +73,8 @@ def bag_set(bags: Path, throws: str | None):
     return rec.t, rec.xyz, target
 
 
-def synthetic_set(n: int, seed: int, gravity: str = "release"):
-    a = artefact_flights(n, seed=seed)
+def synthetic_set(n: int, seed: int, gravity: str = "release", params=None):
+    a = artefact_flights(n, seed=seed, params=params)
     m = np.sum(np.isfinite(a.t), axis=1)
     flights, targets = [], []
     for f in range(n):
@@ -152,14 +153,22 @@ def main() -> None:
     ap.add_argument("--gravity", choices=("release", "whole"), default="release",
                     help="fit each synthetic flight's gravity from its detected release on "
                          "(as throws import does) or over the whole segment")
+    ap.add_argument("--noise", type=float, default=ArtefactParams.noise,
+                    help="synthetic flights' measurement noise (m per axis; RealSense-grade "
+                         "bags: about 0.02-0.05)")
+    ap.add_argument("--rate", default=",".join(f"{r:g}" for r in ArtefactParams.rate),
+                    help="synthetic flights' sample-rate range LO,HI (Hz; the bags: 28,55)")
     args = ap.parse_args()
+    lo, hi = (float(x) for x in args.rate.split(","))
+    params = ArtefactParams(noise=args.noise, rate=(lo, hi))
     names = [s for s in args.estimators.split(",") if s]
     sets = []
     if args.throws or args.bags.is_dir():
         sets.append(("shared bags", *bag_set(args.bags, args.throws)))
     if args.synthetic:
-        sets.append((f"synthetic artefact set (seed {args.seed})",
-                     *synthetic_set(args.synthetic, args.seed, args.gravity)))
+        sets.append((f"synthetic artefact set (seed {args.seed}, noise {args.noise:g} m, "
+                     f"{lo:g}-{hi:g} Hz)",
+                     *synthetic_set(args.synthetic, args.seed, args.gravity, params)))
     for label, t, xyz, target in sets:
         t0 = t[:, 0].copy()
         if args.release:
