@@ -58,13 +58,18 @@ def test_recorded_samples_keep_their_own_stamps():
     trial = recorded_trial(_recorded_set(), 0)
     hook = trial.measurements()
     frames = np.arange(0.0, trial.tau[-1] + 0.05, 1.0 / trial.rate)
-    stamps = []
+    stamps, samples, bunched = [], [], 0
     for k, t in enumerate(frames):
         p, valid, stamp = hook(k, float(t), None)
-        if valid[0]:
-            j = int(np.argmin(np.abs(trial.tau - stamp[0])))
-            assert stamp[0] == trial.tau[j] and stamp[0] <= t + 1e-9
-            np.testing.assert_array_equal(p[0], trial.samples[j])
-            stamps.append(stamp[0])
-    # the recorded (jittered) times, not the frame grid: intervals vary as recorded
-    assert len(stamps) >= 0.9 * len(trial.tau) and np.ptp(np.diff(stamps)) > 1e-4
+        if p.ndim == 2:  # one sample (or none) this frame
+            p, valid, stamp = p[:, None], valid[:, None], np.reshape(stamp, (1, 1))
+        bunched += valid.shape[1] > 1
+        for j in range(valid.shape[1]):
+            if valid[0, j]:
+                assert stamp[0, j] <= t + 1e-9
+                stamps.append(stamp[0, j])
+                samples.append(p[0, j])
+    # every recorded sample exactly once, in order, with its recorded (jittered) time
+    np.testing.assert_array_equal(stamps, trial.tau)
+    np.testing.assert_array_equal(np.array(samples), trial.samples)
+    assert np.ptp(np.diff(stamps)) > 1e-4

@@ -91,13 +91,26 @@ def initial(config: PipelineConfig, n: int, q0: np.ndarray, max_speed: np.ndarra
 def perceive(state: PipelineState, t: float | np.ndarray, measured: np.ndarray,
              valid: np.ndarray) -> None:
     """Queue this frame's measurements (taken at ``t`` s) and feed the estimator the ones
-    whose latency has passed (``clock.latency_frames`` frames later)."""
+    whose latency has passed (``clock.latency_frames`` frames later).
+
+    One sample per trial: ``measured`` ``(N, 3)`` m, ``valid`` ``(N,)``, ``t`` scalar or
+    ``(N,)``. Several (a recording whose samples came faster than the frames): ``measured``
+    ``(N, S, 3)``, ``valid`` ``(N, S)``, ``t`` ``(N, S)``, each trial's samples in time
+    order; the estimator gets them one slot after the other. An unused slot is invalid
+    with a NaN stamp, which every estimator ignores (tests/pipeline/test_sample_slots.py).
+    """
     n = state.n
-    t_arr = np.broadcast_to(np.asarray(t, dtype=float), (n,)).copy()
-    state.pending.append((t_arr, np.asarray(measured, dtype=float), np.asarray(valid, bool)))
+    p = np.asarray(measured, dtype=float)
+    v = np.asarray(valid, bool)
+    if p.ndim == 2:
+        p, v = p[:, None], v[:, None]
+    t_arr = np.broadcast_to(np.asarray(t, dtype=float).reshape(
+        (n, -1) if np.ndim(t) else (1, 1)), v.shape).copy()
+    state.pending.append((t_arr, p, v))
     if len(state.pending) > state.config.clock.latency_frames:
         t_m, p_m, v_m = state.pending.popleft()
-        state.estimator.update(t_m, p_m, v_m)
+        for k in range(v_m.shape[1]):
+            state.estimator.update(t_m[:, k], p_m[:, k], v_m[:, k])
     state.frames += 1
 
 
@@ -154,10 +167,12 @@ def on_frame(state: PipelineState, t: float, measured: np.ndarray, valid: np.nda
     (default all): trials still running — an inactive trial's measurement is not used
     and its command is HOLD. ``t_measured`` (s, scalar or ``(N,)``): when the samples were
     taken, if not at the frame instant (a recorded sample delivered at the next frame
-    keeps its own stamp); the strategy still decides at ``t``."""
+    keeps its own stamp); the strategy still decides at ``t``. Several samples per trial
+    and frame: ``measured`` ``(N, S, 3)``, ``valid`` and ``t_measured`` ``(N, S)``
+    (:func:`perceive`)."""
     valid = np.asarray(valid, bool)
     if active is not None:
-        valid = valid & active
+        valid = valid & (active[:, None] if valid.ndim == 2 else active)
     perceive(state, t if t_measured is None else t_measured, measured, valid)
     target, pred = decide(state, t, q, ee)
     return state, command(state.commander, target, pred, q, active)

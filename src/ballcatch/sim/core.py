@@ -182,7 +182,8 @@ def simulate_batch(
     ``measurements``: optional override ``f(k, t, truth (N,3)) -> (p (N,3), valid (N,))``
     replacing the noise model (e.g. a camera-in-the-loop detector); it may return a third
     element, the samples' own times ``(N,)`` s, which the estimator then receives instead
-    of the frame instant (recorded flights).
+    of the frame instant (recorded flights); or several samples per trial and frame:
+    ``(N, S, 3)``, ``(N, S)``, ``(N, S)`` (time order; unused slots invalid with NaN times).
     """
     n, dt, clock = len(batch), config.physics_step, config.clock
     t_end = end_times(batch, config)
@@ -221,8 +222,10 @@ def simulate_batch(
         q, ee = arm.q, arm.ee
         state, cmd = on_frame(state, t, meas, valid, q, active, ee, t_meas)
         qd = arm.execute(k, cmd, active, int(frame_step[k + 1] - step))
-        if log:
-            _log(logs, n, t, meas, valid, q, qd, ee, ball, cmd)
+        if log:  # the newest sample of the frame when a hook delivered several
+            last = np.ndim(valid) == 2
+            _log(logs, n, t, np.asarray(meas)[:, -1] if last else meas,
+                 np.asarray(valid)[:, -1] if last else valid, q, qd, ee, ball, cmd)
     # Distance at the frame after the last one (bounds the last interval).
     hist_d[k_done] = norm(truth.at_step(int(frame_step[k_done])) - arm.ee)
     fs = frame_step[: k_done + 1]

@@ -12,15 +12,17 @@ gravity −z) becomes one simulated trial:
   sample, its own k as a :class:`~ballcatch.throws.drag.DragModel`), placed; the
   trial's t = 0 is the flight's first sample (the detected release);
 * **measurements** (:meth:`RecordedTrial.measurements`, the simulator's
-  ``measurements=`` hook): at each camera frame, the newest recorded sample not
-  yet delivered whose time since the first sample is at or before the frame time
+  ``measurements=`` hook): at each camera frame, the recorded samples not yet
+  delivered whose time since the first sample is at or before the frame time
   (placed; plus Gaussian ``noise`` if asked), else no measurement. The camera
   rate is the recording's median rate, so the frames see the recorded samples
   with their recorded spacing, gaps and release phase, each delivered up to one
   frame late (the simulator's frames are on a fixed clock) but with its **own
   recorded time stamp**, which the estimator receives (so it meets the
-  recording's receive-time jitter). A sample overtaken within one frame by a
-  newer one is not delivered (one measurement per frame).
+  recording's receive-time jitter). When several samples arrive within one frame
+  (jittered stamps bunch), the frame delivers all of them, in time order (the
+  pipeline's sample slots); before 2026-12-18 only the newest was, and 22 of the 246
+  samples of the 14 shared-bag flights were lost.
 
 The replay test checks that the simulator's true ball equals the recorded
 samples to within the fit residual.
@@ -82,11 +84,16 @@ class RecordedTrial:
 
         def measure(k: int, t: float, truth: np.ndarray):
             j = int(np.searchsorted(self.tau, t + 1e-9, side="right")) - 1
-            if j < state["next"]:
+            first = state["next"]
+            if j < first:
                 return np.full((1, 3), np.nan), np.zeros(1, bool), np.array([t])
             state["next"] = j + 1
-            p = self.samples[j] + (rng.normal(0.0, noise, 3) if noise > 0 else 0.0)
-            return p[None], np.ones(1, bool), self.tau[j:j + 1].copy()
+            p = self.samples[first:j + 1]  # every sample since the last frame, in order
+            if noise > 0:
+                p = p + rng.normal(0.0, noise, p.shape)
+            if j == first:
+                return p, np.ones(1, bool), self.tau[j:j + 1].copy()
+            return p[None], np.ones((1, j + 1 - first), bool), self.tau[None, first:j + 1].copy()
 
         return measure
 
