@@ -207,6 +207,7 @@ def test_world_factor_defaults_to_kinematic_and_keeps_the_ids():
     with pytest.raises(ValueError, match="unknown world"):
         parse_factors(["world=bullet"])
     from ballcatch.study.design import WORLD_LEVELS
-    from ballcatch.study.execute import WORLD_COST, WORLD_HOSTS
+    from ballcatch.study.cost import WORLD_MS
+    from ballcatch.study.execute import WORLD_HOSTS
 
-    assert set(WORLD_HOSTS) == set(WORLD_COST) == set(WORLD_LEVELS)
+    assert set(WORLD_HOSTS) == set(WORLD_MS) == set(WORLD_LEVELS)

@@ -14,16 +14,11 @@ import numpy as np
 from ballcatch.physics.columns import empty_columns
 from ballcatch.sim import RECORD_COLUMNS, TrialBatch, simulate_batch, trial_columns
 from ballcatch.study.conditions import cell_estimator, grid_throws, limit_arm, pose_q, sim_config
+from ballcatch.study.cost import PLANNER_MS, task_ms
 from ballcatch.study.design import GRID_THROWS, Cell, trial_seeds
 
-#: Rough per-trial cost of a motion relative to batched velocity control: the joint
-#: planners run a Python loop per trial (~40-140 ms each).
-MOTION_COST: dict[str, float] = {"velocity": 1.0, "quintic": 10.0, "trapezoid": 20.0,
-                                 "ruckig": 60.0}
-#: Rough per-trial cost of a world relative to the kinematic one (bench_physics.py).
-WORLD_COST: dict[str, float] = {"kinematic": 1.0, "mujoco": 12.0}
-#: Largest task (trials) for a motion whose cost exceeds 1: such groups are split cell by
-#: cell so the local engine's workers share them.
+#: Largest task (trials) for a joint planner (a Python loop per trial): such groups are
+#: split cell by cell so the local engine's workers share them.
 SLOW_TASK_TRIALS = 1
 
 @dataclass(frozen=True)
@@ -46,10 +41,8 @@ class GroupTask:
 
     @property
     def cost(self) -> float:
-        """Relative run time (for scheduling): trials x rate x the motion's and the world's
-        per-trial cost."""
-        return (self.n_trials * self.rate * MOTION_COST.get(self.motion, 1.0)
-                * WORLD_COST.get(self.world, 1.0))
+        """Expected run time (ms), for scheduling and the ETA (:mod:`ballcatch.study.cost`)."""
+        return task_ms(self)
 
     @property
     def throw_indices(self) -> np.ndarray:
@@ -127,17 +120,17 @@ def make_tasks(cells: list[Cell], study_seed: int, throws: tuple[int, ...] | Non
     tasks = []
     for (strategy, timing, rate, estimator, motion, drag, world), members in groups.items():
         limit = max_trials
-        if MOTION_COST.get(motion, 1.0) > 1.0:
+        if PLANNER_MS.get(motion, 100.0) > 0.0:
             limit = SLOW_TASK_TRIALS if limit is None else min(limit, SLOW_TASK_TRIALS)
         per = None if limit is None else max(1, limit // n_throws)
         chunks = [members] if per is None else [members[i:i + per]
                                                  for i in range(0, len(members), per)]
         tasks.extend(GroupTask(strategy, timing, rate, tuple(ch), study_seed, throws,
                                estimator, motion, drag, world) for ch in chunks)
-    # 120 Hz costs about twice 30 Hz per trial, planners far more: the big ones first.
+    # the expected slowest first (uncertain, the batch fits, planners and MuJoCo above all)
     tasks.sort(key=lambda t: -t.cost)
     return tasks
 
 
-__all__ = ["MOTION_COST", "RECORD_COLUMNS", "SLOW_TASK_TRIALS", "GroupTask", "cell_batch",
+__all__ = ["RECORD_COLUMNS", "SLOW_TASK_TRIALS", "GroupTask", "cell_batch",
            "make_tasks", "run_group"]
