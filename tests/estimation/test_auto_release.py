@@ -39,6 +39,38 @@ def test_auto_switches_to_the_clearly_better_candidate():
     np.testing.assert_allclose(e_auto, e_foam, rtol=1e-12)
 
 
+@pytest.mark.parametrize("noise", [0.002, 0.03])
+def test_auto_defaults_to_the_drag_ekf_on_camera_grade_noise(noise):
+    """The batch fit's own noise estimate decides the default: at 2 mm (mocap grade) it is
+    the batch fit, at 3 cm (RealSense grade) the gated adaptive EKF; the prediction is then
+    exactly that candidate's (unless another one scores far better)."""
+    t, meas, truth = _foam_flights(rate=40.0, noise=noise)
+    n = meas.shape[1]
+    auto = make_estimator("auto")
+    noisy = noise > 0.008
+    ekf = auto.names.index("ekf-drag-adapt+gate")
+    auto.reset(n)
+    for k in range(t.size):
+        auto.update(np.full(n, t[k]), meas[k], np.ones(n, bool))
+    sigma = np.sqrt(auto.candidates[0].noise_variance()[0])
+    assert np.all(sigma > 0.008) == noisy and np.all(sigma < 0.008) == (not noisy)
+    assert np.all(auto.default == (ekf if noisy else 0))
+    own = make_estimator("ekf-drag-adapt+gate" if noisy else "batch-drag")
+    own.reset(n)
+    for k in range(t.size):
+        own.update(np.full(n, t[k]), meas[k], np.ones(n, bool))
+    same = auto.selected == auto.default
+    assert same.any()  # (a foam ball: the score may still pick another candidate)
+    np.testing.assert_array_equal(auto.prediction().coef[same], own.prediction().coef[same])
+    # off: the batch fit stays the default whatever the noise
+    off = make_estimator("auto", noisy_sigma=None)
+    off.reset(n)
+    off.update(np.full(n, t[0]), meas[0], np.ones(n, bool))
+    assert np.all(off.default == 0)
+    with pytest.raises(ValueError, match="noisy_sigma"):
+        make_estimator("auto", noisy_sigma=-1.0)
+
+
 def _throws(seed, n=100):
     rng = np.random.default_rng(seed)
     for _ in range(n):

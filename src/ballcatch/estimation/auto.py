@@ -26,6 +26,15 @@ pure best-score selection (``margin=1``) was worse on the synthetic set
 lead-time errors made early in a flight are dominated by the release phase
 rather than by the model.
 
+**Noisy data** (2026-12-18): the batch fit is built for motion-capture-grade samples
+(mm noise); above about a centimetre (RealSense-grade cameras) its narrow drag prior
+and release trimming cost, and the gated adaptive EKF predicts better (shared bags after
+0.25 s: 0.126 / 0.375 m median / p90 against 0.142 / 0.453; synthetic flights at 2 cm and
+28–55 Hz: 0.161 / 0.267 against 0.190 / 0.294). So while the default's own residual
+estimate of the measurement noise exceeds ``noisy_sigma`` (0.008 m), the default of that
+trial is ``noisy_default`` (``ekf-drag-adapt+gate``) instead; at mm noise nothing changes
+(docs/real_flights.md has the table).
+
 A wrong model shows up in the lead-time errors: they measure exactly what the
 strategies use (the path some time ahead), so the selection tracks the best
 candidate on each flight, at the price of a few frames of lag after a switch.
@@ -47,6 +56,9 @@ MEMORY = 0.15
 MARGIN = 0.5
 #: Stored predictions per candidate (ring buffer), enough for ``lead`` at 250 Hz.
 RING = 64
+#: Above this measurement noise (m, the default's own estimate) the default is NOISY_DEFAULT.
+NOISY_SIGMA = 0.008
+NOISY_DEFAULT = "ekf-drag-adapt+gate"
 
 
 class AutoEstimator:
@@ -54,11 +66,15 @@ class AutoEstimator:
 
     ``lead`` (s): how far ahead the scored predictions were made. ``memory``
     (s): the scores forget exponentially with this time constant. ``ring``:
-    predictions kept per candidate (>= lead x the frame rate).
+    predictions kept per candidate (>= lead x the frame rate). ``noisy_sigma`` (m) and
+    ``noisy_default`` (a candidate's name): the default while the first candidate's
+    noise estimate exceeds ``noisy_sigma`` (None, or a name not among the candidates: off).
     """
 
     def __init__(self, candidates: dict[str, Estimator], *, lead: float = LEAD,
-                 memory: float = MEMORY, margin: float = MARGIN, ring: int = RING):
+                 memory: float = MEMORY, margin: float = MARGIN, ring: int = RING,
+                 noisy_sigma: float | None = NOISY_SIGMA,
+                 noisy_default: str | None = NOISY_DEFAULT):
         if not candidates:
             raise ValueError("auto needs at least one candidate estimator")
         for what, val in (("lead", lead), ("memory", memory)):
@@ -70,8 +86,14 @@ class AutoEstimator:
         self.margin = float(margin)
         if not (isinstance(ring, (int, np.integer)) and ring >= 2):
             raise ValueError(f"ring must be an integer >= 2, got {ring!r}")
+        if noisy_sigma is not None and not (np.isfinite(noisy_sigma) and noisy_sigma > 0):
+            raise ValueError(f"noisy_sigma must be > 0 m or None, got {noisy_sigma!r}")
         self.names = tuple(candidates)
         self.candidates = tuple(candidates.values())
+        use = (noisy_sigma is not None and noisy_default in self.names[1:]
+               and hasattr(self.candidates[0], "noise_variance"))
+        self.noisy_sigma = float(noisy_sigma) if use else None
+        self._noisy_index = self.names.index(noisy_default) if use else 0
         self.lead = float(lead)
         self.ring = int(ring)
         self.name = "auto"
@@ -93,14 +115,26 @@ class AutoEstimator:
         self._latest = [est.prediction() for est in self.candidates]
 
     @property
+    def default(self) -> np.ndarray:
+        """``(N,)`` index of each trial's default candidate: the first, or ``noisy_default``
+        while the first's measurement-noise estimate exceeds ``noisy_sigma``."""
+        n = self._score.shape[0]
+        if self.noisy_sigma is None:
+            return np.zeros(n, dtype=np.int64)
+        var = np.asarray(self.candidates[0].noise_variance()[0], dtype=float)
+        noisy = np.isfinite(var) & (var > self.noisy_sigma**2)
+        return np.where(noisy, self._noisy_index, 0)
+
+    @property
     def selected(self) -> np.ndarray:
         """``(N,)`` index into :attr:`names` of the candidate whose prediction is used: the
-        best-scored one if its score is below ``margin`` x the first candidate's, else the
-        first (the default)."""
+        best-scored one if its score is below ``margin`` x the default's, else the
+        default (:attr:`default`)."""
         best = np.argmin(self._score, axis=1)
         rows = np.arange(best.size)
-        switch = self._score[rows, best] < self.margin * self._score[:, 0]
-        return np.where(switch, best, 0)
+        default = self.default
+        switch = self._score[rows, best] < self.margin * self._score[rows, default]
+        return np.where(switch, best, default)
 
     @property
     def scores(self) -> np.ndarray:
