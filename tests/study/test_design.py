@@ -206,8 +206,8 @@ def test_world_factor_defaults_to_kinematic_and_keeps_the_ids():
     np.testing.assert_array_equal(cell_batch(phys[0], idx, 3).seed, cell_batch(kin[0], idx, 3).seed)
     with pytest.raises(ValueError, match="unknown world"):
         parse_factors(["world=bullet"])
-    from ballcatch.study.design import WORLD_LEVELS
     from ballcatch.study.cost import WORLD_MS
+    from ballcatch.study.design import WORLD_LEVELS
     from ballcatch.study.execute import WORLD_HOSTS
 
     assert set(WORLD_HOSTS) == set(WORLD_MS) == set(WORLD_LEVELS)
