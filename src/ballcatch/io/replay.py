@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from ballcatch.control.velocity import integrate
-from ballcatch.estimation import make_estimator
+from ballcatch.estimation.flights import fit_flight
 from ballcatch.io.bags import (
     POINT_TYPES,
     POSE_STAMPED,
@@ -219,11 +219,7 @@ def prediction_residuals(t: np.ndarray, positions: np.ndarray,
     if n_fit < 3 or m - n_fit < 1:
         return None
     est = Component.of(estimator)
-    est = make_estimator(est.name, **est.kwargs())
-    est.reset(1)
-    for k in range(n_fit):
-        est.update(t[k : k + 1], positions[k : k + 1], np.array([True]))
-    pred = est.prediction()
+    pred = fit_flight(t[:n_fit], positions[:n_fit], est.name, **est.kwargs())
     if not bool(pred.ok[0]):
         return None
     p = pred.positions(t[None, n_fit:])[0]

@@ -269,8 +269,7 @@ class LiveGraph:
         proc = self.extra.get("rviz")
         if proc is None or proc.poll() is None or self._rviz_starts > MAX_RVIZ_RESTARTS:
             return False
-        others = {k: v for k, v in self.dead().items() if k != "rviz"}
-        if others:
+        if any(name != "rviz" for name in self.dead()):
             return False
         processes.stop(self.extra.pop("rviz"))
         self._start_rviz()

@@ -53,6 +53,26 @@ def axis_variance(cov: np.ndarray, tau: np.ndarray) -> np.ndarray:
     return np.clip(var, 0.0, None)
 
 
+def _along_split(coef: np.ndarray, cov: np.ndarray, tau: np.ndarray):
+    """Per-axis variance ``(..., 3)`` m² at ``tau``, the predicted speed² ``(...)`` and the
+    variance along the predicted velocity ``(...)`` m² (0-speed rows: divided by 1)."""
+    var = axis_variance(cov, tau)
+    c = coef if tau.ndim == 1 else coef[:, None]
+    vel = c[..., 1] + 2.0 * tau[..., None] * c[..., 2]
+    speed2 = np.sum(vel * vel, axis=-1)
+    along = np.sum(vel * vel * var, axis=-1) / np.where(speed2 > 0, speed2, 1.0)
+    return var, speed2, along
+
+
+def _perpendicular(var, speed2, along):
+    return np.clip(np.sum(var, axis=-1) - np.where(speed2 > 0, along, 0.0), 0.0, None)
+
+
+def _arrival(speed2, along):
+    safe = np.where(speed2 > 0, speed2, 1.0)
+    return np.where(speed2 > 0, np.sqrt(np.clip(along, 0.0, None) / safe), 0.0)
+
+
 def perpendicular_variance(coef: np.ndarray, cov: np.ndarray | None, tau: np.ndarray
                            ) -> np.ndarray:
     """Total variance (m², the trace over the plane perpendicular to the predicted velocity)
@@ -65,12 +85,7 @@ def perpendicular_variance(coef: np.ndarray, cov: np.ndarray | None, tau: np.nda
     tau = np.asarray(tau, dtype=float)
     if cov is None:
         return np.zeros(tau.shape)
-    var = axis_variance(cov, tau)
-    c = coef if tau.ndim == 1 else coef[:, None]
-    vel = c[..., 1] + 2.0 * tau[..., None] * c[..., 2]
-    speed2 = np.sum(vel * vel, axis=-1)
-    along = np.sum(vel * vel * var, axis=-1) / np.where(speed2 > 0, speed2, 1.0)
-    return np.clip(np.sum(var, axis=-1) - np.where(speed2 > 0, along, 0.0), 0.0, None)
+    return _perpendicular(*_along_split(coef, cov, tau))
 
 
 #: 5-point Gauss-Hermite rule for E f(Z), Z ~ N(0, 1): (node, weight) pairs.
@@ -85,12 +100,15 @@ def arrival_std(coef: np.ndarray, cov: np.ndarray, tau: np.ndarray) -> np.ndarra
     """``(N, K)`` s: sd of *when* the ball passes the predicted point at ``tau`` ``(N, K)``
     (the along-path position sd divided by the predicted speed; 0 where it does not move).
     ``coef`` ``(N, 3, 3)``, ``cov`` ``(N, 3, 3, 3)`` per axis."""
-    var = axis_variance(cov, tau)
-    vel = coef[:, None, :, 1] + 2.0 * tau[..., None] * coef[:, None, :, 2]
-    speed2 = np.sum(vel * vel, axis=-1)
-    safe = np.where(speed2 > 0, speed2, 1.0)
-    along = np.sum(vel * vel * var, axis=-1) / safe
-    return np.where(speed2 > 0, np.sqrt(np.clip(along, 0.0, None) / safe), 0.0)
+    _, speed2, along = _along_split(coef, cov, np.asarray(tau, dtype=float))
+    return _arrival(speed2, along)
+
+
+def perpendicular_and_arrival(coef: np.ndarray, cov: np.ndarray, tau: np.ndarray):
+    """:func:`perpendicular_variance` and :func:`arrival_std` at once (one covariance
+    propagation): ``(N, K)`` m² and ``(N, K)`` s."""
+    var, speed2, along = _along_split(coef, cov, np.asarray(tau, dtype=float))
+    return _perpendicular(var, speed2, along), _arrival(speed2, along)
 
 
 def capture_probability(reach: np.ndarray, perp_var: np.ndarray) -> np.ndarray:

@@ -63,9 +63,9 @@ from ballcatch.strategies.predictive import path_samples
 from ballcatch.strategies.timing import (
     GAUSS_HERMITE,
     WaitGate,
-    arrival_std,
     capture_probability,
     check_stability,
+    perpendicular_and_arrival,
     perpendicular_variance,
 )
 
@@ -153,13 +153,16 @@ class UncertainInterception(TimeAware):
         """Margin (s), capture probability, score, perpendicular variance (m²), IK ``(S,K,3)``
         and the candidate points ``(S, K, 3)`` at ``tau`` ``(S, K)``."""
         cov = None if prediction.cov is None else prediction.cov[sel]
-        var = perpendicular_variance(prediction.coef[sel], cov, tau)
+        st = None
+        if self.timing_error and cov is not None:
+            var, st = perpendicular_and_arrival(prediction.coef[sel], cov, tau)
+        else:
+            var = perpendicular_variance(prediction.coef[sel], cov, tau)
         pts, d_out, valid = self._candidates(tau, c, var)
         margin, _, q_sol = self._evaluate(prediction, sel, q, t, tau, pts, valid)
         finite = np.isfinite(margin)
         m = np.where(finite, margin, 0.0)
-        if self.timing_error and cov is not None:  # average over when the ball arrives
-            st = arrival_std(prediction.coef[sel], cov, tau)
+        if st is not None:  # average over when the ball arrives
             prob = sum(w * capture_probability(self.capture_radius + self.v_ref * (m + z * st),
                                                var) for z, w in GAUSS_HERMITE)
         else:
