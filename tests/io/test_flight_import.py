@@ -113,8 +113,11 @@ def test_cli_import(tmp_path, capsys):
     assert sim["frames"] >= 100  # 0.65 s at ~200 Hz
     assert main(["throws", "study", str(out), "--estimators", "kf,auto", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
-    assert [r["estimator"] for r in rows] == ["kf", "auto"]
+    # default strategies: the source's baseline and our two best, each with every estimator
+    assert [(r["strategy"], r["estimator"]) for r in rows] == [
+        (s, e) for s in ("closest-point", "time-aware", "uncertain") for e in ("kf", "auto")]
     assert all(r["n_flights"] == 2 and 0 < r["median_distance"] < 1.0 for r in rows)
+    assert all(r["n_caught"] <= r["n_feasible_delayed"] <= r["n_feasible"] for r in rows)
     assert main(["simulate", "--throws", str(out), "--flight", "5"]) == 2
     assert "out of range" in capsys.readouterr().err
     assert main(["throws", "import", str(tmp_path / "none.csv"), "--out", str(out)]) == 2

@@ -51,9 +51,11 @@ def register(sub) -> None:
         description="Replay each recorded flight (sim.recorded: fitted path as the ball, the "
         "recorded samples as measurements at the recording's rate) under every combination "
         "of the given strategies, timings and estimators; prints flights caught and the "
-        "closest approach.")
+        "closest approach, beside the flights any motion within the arm's limits could catch "
+        "(from the first sample, and from the estimator's first prediction).")
     rep.add_argument("throws", metavar="THROWS.npz")
-    rep.add_argument("--strategies", default="closest-point", help="comma-separated")
+    rep.add_argument("--strategies", default="closest-point,time-aware,uncertain",
+                     help="comma-separated (default: the source's baseline and our two best)")
     rep.add_argument("--timings", default="at-once", help="comma-separated")
     rep.add_argument("--estimators", default="ls,auto", help="comma-separated")
     rep.add_argument("--noise", type=positive_float, default=None,
@@ -64,8 +66,8 @@ def register(sub) -> None:
 
 def run_study(args) -> int:
     from ballcatch.estimation import ESTIMATORS
-    from ballcatch.sim.recorded import replay_study
     from ballcatch.strategies import STRATEGIES, TIMINGS
+    from ballcatch.study.recorded import replay_study
     from ballcatch.throws.recorded import RecordedFlights
 
     lists = {}
@@ -90,7 +92,8 @@ def run_study(args) -> int:
     print(f"{len(flights)} recorded flights from {args.throws}")
     for r in rows:
         print(f"  {r.strategy} ({r.timing}), {r.estimator}: caught {r.n_caught} of "
-              f"{r.n_flights}; closest approach median {100 * r.median_distance:.1f} cm, "
+              f"{r.n_flights} (feasible {r.n_feasible}, {r.n_feasible_delayed} from the first "
+              f"prediction); closest approach median {100 * r.median_distance:.1f} cm, "
               f"max {100 * r.max_distance:.1f} cm")
     return 0
 

@@ -25,7 +25,8 @@ gravity −z) becomes one simulated trial:
   samples of the 14 shared-bag flights were lost.
 
 The replay test checks that the simulator's true ball equals the recorded
-samples to within the fit residual.
+samples to within the fit residual. The study over a whole set, with each flight's
+feasibility bound, is :mod:`ballcatch.study.recorded`.
 """
 
 from __future__ import annotations
@@ -117,44 +118,3 @@ def recorded_trial(flights: RecordedFlights, i: int, end=END) -> RecordedTrial:
     return RecordedTrial(p0=rz @ flights.p0[i] + shift, v0=rz @ v0, ball=drag_ball(k), tau=tau,
                          samples=xyz @ rz.T + shift, rate=float(1.0 / np.median(diffs)),
                          rms=float(flights.rms[i]))
-
-
-@dataclass(frozen=True)
-class ReplayOutcome:
-    """One (strategy, timing, estimator) over a throw set: flights caught, and the median
-    and max closest approach (m) of the ball to the end effector."""
-
-    strategy: str
-    timing: str
-    estimator: str
-    n_flights: int
-    n_caught: int
-    median_distance: float
-    max_distance: float
-
-
-def replay_study(flights: RecordedFlights, conditions, *, pose: str = "standard",
-                 noise: float = 0.0, seed: int = 0) -> list[ReplayOutcome]:
-    """Every flight of a throw set through the simulator under each of ``conditions``
-    (tuples (strategy, timing, estimator)), from ``pose``; one trial per flight (each flight
-    has its own rate and drag)."""
-    from ballcatch.pipeline import FrameClock
-    from ballcatch.robot import CYTON_3DOF, poses
-    from ballcatch.sim.config import SimConfig
-    from ballcatch.sim.trial import simulate_trial
-
-    trials = [recorded_trial(flights, i) for i in range(len(flights))]
-    q0 = poses(CYTON_3DOF)[pose]
-    out = []
-    for strategy, timing, estimator in conditions:
-        caught, dist = 0, []
-        for i, tr in enumerate(trials):
-            cfg = SimConfig(strategy=strategy, timing=timing, estimator=estimator,
-                            clock=FrameClock(tr.rate), drag=tr.ball)
-            rec = simulate_trial(cfg, tr.p0, tr.v0, q0=q0, log=False,
-                                 measurements=tr.measurements(noise, seed + i))
-            caught += int(rec.caught)
-            dist.append(rec.min_distance)
-        out.append(ReplayOutcome(strategy, timing, estimator, len(trials), caught,
-                                 float(np.median(dist)), float(np.max(dist))))
-    return out
