@@ -26,26 +26,35 @@ from ballcatch.study.execute import cell_batch
 from ballcatch.study.feasibility import feasibility
 
 
-def delay_feasible(estimator: str, rate: float, drag: str) -> np.ndarray:
-    """Indices of the centred grid's throws feasible with the estimator's perception delay."""
+def delay_feasible(estimator: str, rate: float, drag: str,
+                   start_delay: float | None = None) -> np.ndarray:
+    """Indices of the centred grid's throws feasible with the estimator's perception delay
+    (or with the arm leaving the standard pose only at ``start_delay`` s)."""
     th = grid_throws("centred")
     cfg = sim_config("time-aware", "at-once", rate, estimator, drag=drag)
+    delay = delay_of(estimator, rate) if start_delay is None else start_delay
     f = feasibility(STUDY_ARM, th.p0, th.v, pose_q("standard")[None],
-                    limit_arm("cyton").max_speed[None], config=cfg,
-                    start_delay=delay_of(estimator, rate))
+                    limit_arm("cyton").max_speed[None], config=cfg, start_delay=delay)
     return np.flatnonzero(f.feasible[:, 0])
+
+
+def cell_inputs(strategy: str, estimator: str, rate: float, noise: float, drag: str,
+                study_seed: int):
+    """The study cell's (SimConfig, TrialBatch of its delay-feasible throws) for one
+    condition: at-once timing, standard pose, Cyton limits, centred grid, velocity motion."""
+    levels = dict(strategy=strategy, timing="at-once", rate=rate, noise=noise, pose="standard",
+                  limits="cyton", grid="centred", estimator=estimator, motion="velocity",
+                  drag=drag)
+    idx = delay_feasible(estimator, rate, drag)
+    return (sim_config(strategy, "at-once", rate, estimator, drag=drag),
+            cell_batch(Cell(cell_id(levels), **levels), idx, study_seed))
 
 
 def caught(strategy: str, estimator: str, rate: float, noise: float, drag: str,
            study_seed: int) -> tuple[int, int]:
-    levels = dict(strategy=strategy, timing="at-once", rate=rate, noise=noise, pose="standard",
-                  limits="cyton", grid="centred", estimator=estimator, motion="velocity",
-                  drag=drag)
-    cell = Cell(cell_id(levels), **levels)
-    idx = delay_feasible(estimator, rate, drag)
-    res = simulate_batch(sim_config(strategy, "at-once", rate, estimator, drag=drag),
-                         cell_batch(cell, idx, study_seed))
-    return int(np.sum(res.caught)), int(idx.size)
+    cfg, batch = cell_inputs(strategy, estimator, rate, noise, drag, study_seed)
+    res = simulate_batch(cfg, batch)
+    return int(np.sum(res.caught)), len(batch)
 
 
 def main() -> None:

@@ -25,27 +25,18 @@ import argparse
 from dataclasses import replace
 
 import numpy as np
-from interception_crn import delay_feasible
+from interception_crn import cell_inputs, delay_feasible
 
 from ballcatch.perception import measure
 from ballcatch.sim import simulate_batch
-from ballcatch.study.conditions import STUDY_ARM, grid_throws, limit_arm, pose_q, sim_config
-from ballcatch.study.design import Cell, cell_id
-from ballcatch.study.execute import cell_batch
-from ballcatch.study.feasibility import feasibility
 
 
 def caught(strategy: str, estimator: str, rate: float, noise: float, seed: int, t0: float,
            early_clean: bool, known_sigma: bool) -> tuple[int, int]:
     """Caught / delay-feasible with noise-free samples before (or from) ``t0`` s."""
-    levels = dict(strategy=strategy, timing="at-once", rate=rate, noise=noise, pose="standard",
-                  limits="cyton", grid="centred", estimator=estimator, motion="velocity",
-                  drag="none")
-    idx = delay_feasible(estimator, rate, "none")
-    cfg = sim_config(strategy, "at-once", rate, estimator, drag="none")
+    cfg, batch = cell_inputs(strategy, estimator, rate, noise, "none", seed)
     if known_sigma and noise > 0:
         cfg = replace(cfg, estimator_params=(("sigma", noise),))
-    batch = cell_batch(Cell(cell_id(levels), **levels), idx, seed)
     per = cfg.perception
 
     def hook(k, t, ball):
@@ -54,20 +45,14 @@ def caught(strategy: str, estimator: str, rate: float, noise: float, seed: int, 
         return measure(ball, batch.seed, k, level, per.drop_probability, per.noise_kind)
 
     res = simulate_batch(cfg, batch, measurements=hook)
-    return int(np.sum(res.caught)), int(idx.size)
+    return int(np.sum(res.caught)), len(batch)
 
 
 def feasible_from(estimator: str, rate: float, delays: list[float]) -> list[int]:
     """Delay-feasible throws still feasible for an arm that leaves the pose at each delay."""
-    th = grid_throws("centred")
     idx = delay_feasible(estimator, rate, "none")
-    cfg = sim_config("time-aware", "at-once", rate, estimator, drag="none")
-    out = []
-    for d in delays:
-        f = feasibility(STUDY_ARM, th.p0[idx], th.v[idx], pose_q("standard")[None],
-                        limit_arm("cyton").max_speed[None], config=cfg, start_delay=d)
-        out.append(int(f.feasible[:, 0].sum()))
-    return out
+    return [int(np.intersect1d(idx, delay_feasible(estimator, rate, "none", d)).size)
+            for d in delays]
 
 
 def main() -> None:

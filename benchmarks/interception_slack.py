@@ -24,13 +24,11 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from interception_crn import delay_feasible
+from interception_crn import cell_inputs
 
 from ballcatch.sim import simulate_batch
 from ballcatch.strategies.interception import reach_times
-from ballcatch.study.conditions import STUDY_ARM, limit_arm, sim_config
-from ballcatch.study.design import Cell, cell_id
-from ballcatch.study.execute import cell_batch
+from ballcatch.study.conditions import STUDY_ARM, limit_arm
 from ballcatch.throws.projectile import G
 
 BINS = ((-1.0, 0.0), (0.0, 0.05), (0.05, 0.1), (0.1, 0.2), (0.2, 0.4), (0.4, 9.0))
@@ -38,12 +36,7 @@ ON_PREDICTION = 0.005  # m: hand within this of the last prediction = an informa
 
 
 def run(strategy, estimator, rate, noise, seed):
-    levels = dict(strategy=strategy, timing="at-once", rate=rate, noise=noise, pose="standard",
-                  limits="cyton", grid="centred", estimator=estimator, motion="velocity",
-                  drag="none")
-    idx = delay_feasible(estimator, rate, "none")
-    cfg = sim_config(strategy, "at-once", rate, estimator, drag="none")
-    batch = cell_batch(Cell(cell_id(levels), **levels), idx, seed)
+    cfg, batch = cell_inputs(strategy, estimator, rate, noise, "none", seed)
     return simulate_batch(cfg, batch, log=True), batch
 
 

@@ -77,7 +77,7 @@ def first_prediction_time(trial: RecordedTrial, estimator: str) -> float:
         return float("inf")
     clock = FrameClock(trial.rate)
     n = clock.n_frames(float(trial.tau[k - 1]) + 2.0 / trial.rate)
-    frames = clock.frame_steps(n + 1) * SimConfig().physics_step
+    frames = clock.frame_steps(n + 1) * clock.step
     return float(frames[np.searchsorted(frames, trial.tau[k - 1] - 1e-9)])
 
 
