@@ -111,15 +111,25 @@ def main() -> None:
         for f in funcs.values():
             f(k)
     recalcs = 0
-    block, clock = 100, time.perf_counter_ns
+    time_interleaved(funcs, times, calls)
+    report(times, recalcs)
+
+
+def time_interleaved(funcs: dict, times: dict, calls: int, block: int = 100) -> None:
+    """Append each call's duration (ns) to ``times[name]``: blocks of ``block`` calls per
+    method in turn (the same machine conditions for all), inputs 200 … 200 + calls."""
+    clock = time.perf_counter_ns
     for start in range(200, 200 + calls, block):
-        for name, f in funcs.items():  # interleaved blocks: same conditions for all
+        for name, f in funcs.items():
             ts = times[name]
             for k in range(start, start + block):
                 t0 = clock()
                 f(k)
                 ts.append(clock() - t0)
 
+
+def report(times: dict, recalcs: int) -> None:
+    """Print the medians (µs), IQRs and ratios of the timed methods."""
     med = {k: statistics.median(v) / 1000.0 for k, v in times.items()}
     q1q3 = {k: np.percentile(np.array(v) / 1000.0, [25, 75]) for k, v in times.items()}
     n = len(times["ruckig"])

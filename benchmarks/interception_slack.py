@@ -10,11 +10,15 @@ noise-free, and prints:
 * each miss classed as *information* (at the closest approach the hand is within 5 mm of
   the last prediction, perpendicular to the path: it went where the data said) or *late*
   (still travelling), and for the late ones when the true ball stopped being reachable from
-  the arm's actual state (the best true-path margin from the arm at 0.1 s).
+  the arm's actual state (the best true-path margin from the arm at 0.1 s);
+* with ``--at``, by phase: how many throws are still catchable (a true-path margin >= 0)
+  from the arm's actual state at each instant D, beside the noise-free run's arm and an
+  arm held at the standard pose until D — where along the flight the misses are decided.
 
 ::
 
-    PYTHONPATH=src python3 benchmarks/interception_slack.py --rate 120 --noise 0.025
+    PYTHONPATH=src python3 benchmarks/interception_slack.py --rate 120 --noise 0.025 \
+        --at 0.05,0.1,0.15,0.2,0.5,0.75
 
 Not a test: it prints, it asserts nothing.
 """
@@ -67,6 +71,15 @@ def perpendicular_miss(logs, i, k):
     return perp(pred - logs["ball"][k, i]), perp(logs["ee"][k, i] - pred)
 
 
+def catchable(b, logs, t, at, ms):
+    """Throws with a true-path margin >= 0 from the logged arm ``logs["q"]`` at ``at`` s, or
+    from the standard pose held until then (``logs`` None)."""
+    k = int(np.argmin(np.abs(t - at)))
+    q = logs["q"][k] if logs is not None else None
+    return sum(best_margin(b.p0[i], b.v[i], t[k], q[i] if q is not None else b.q0[i], ms) >= 0
+               for i in range(len(b.p0)))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--strategy", default="uncertain")
@@ -74,6 +87,7 @@ def main() -> None:
     ap.add_argument("--rate", type=float, default=120.0)
     ap.add_argument("--noise", type=float, default=0.025)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--at", default="", help="instants (s) for the still-catchable counts")
     a = ap.parse_args()
     res, b = run(a.strategy, a.estimator, a.rate, a.noise, a.seed)
     ref, _ = run(a.strategy, a.estimator, a.rate, 0.0, a.seed)
@@ -102,6 +116,11 @@ def main() -> None:
         gone += best_margin(b.p0[i], b.v[i], t[k1], L["q"][k1, i], ms) < 0
     print(f"misses: {info} information (hand on the last prediction), {late} late; "
           f"of the late, {gone} no longer reachable from the arm's state at 0.1 s")
+    if a.at:
+        print("still catchable at D (s) | this run | noise-free run | held at the pose")
+        for d in (float(x) for x in a.at.split(",")):
+            print(f"{d:g} | {catchable(b, L, t, d, ms)} | {catchable(b, ref.logs, t, d, ms)} | "
+                  f"{catchable(b, None, t, d, ms)}")
 
 
 if __name__ == "__main__":
