@@ -260,5 +260,15 @@ def survivors_after(proc: subprocess.Popen, tree: dict[int, str], sig: int,
             break
         time.sleep(0.05)
     took = time.monotonic() - t0
-    left = {p: cmdline(p) for p in alive(everyone)}
+    left = {p: f"[{describe(p)}] {cmdline(p)}" for p in alive(everyone)}
     return left, took
+
+
+def describe(pid: int) -> str:
+    """A live process's state letter and kernel wait channel (why a survivor is stuck)."""
+    f = _stat(pid)
+    try:
+        wchan = Path(f"/proc/{pid}/wchan").read_text().strip() or "-"
+    except OSError:
+        wchan = "?"
+    return f"{f[0] if f else '?'} {wchan}"

@@ -136,7 +136,11 @@ def test_study_killed_takes_its_workers_and_the_resource_tracker(tmp_path, sig):
                                                  for c in t.values()) == 2
                              and any("resource_tracker" in c for c in t.values())
                              and any((out / "cells").glob("cell-*.parquet")), 120)
-        left, took = survivors_after(proc, tree, sig)
+        # Usually all gone in < 0.6 s; once (CI, 2026-12-18) all four were still there at
+        # 5 s, cause not found (a signal waits while the parent is in a C call, e.g. the
+        # fsync of a saved cell). The bound is for leaks, not for speed; a failure names
+        # each survivor's state and kernel wait channel.
+        left, took = survivors_after(proc, tree, sig, within=20.0)
         print(f"\n{sig.name}: {len(tree) + 1} processes, all gone: {not left}, {took:.2f} s")
     finally:
         if proc.poll() is None:
@@ -144,7 +148,7 @@ def test_study_killed_takes_its_workers_and_the_resource_tracker(tmp_path, sig):
         err = proc.communicate(timeout=30)[1]
     assert len(tree) == 3, tree
     assert left == {}, (left, err[-2000:])
-    assert "Traceback" not in err
+    assert "Traceback" not in err, err[-3000:]
     if sig != signal.SIGKILL:
         assert proc.returncode == 130  # the study's own "interrupted; --resume" path
         assert "run again with --resume" in err

@@ -77,17 +77,26 @@ class WorkerPool:
             raise
 
     def kill(self) -> None:
-        """Stop at once: cancel queued work and terminate the running workers."""
+        """Stop at once: cancel queued work and terminate the running workers; returns once
+        the pool's own manager thread has reaped them and closed its pipes (or after 5 s)."""
         pool, self._pool = self._pool, None
         if pool is None:
             return
         procs = list((getattr(pool, "_processes", None) or {}).values())  # no public API
+        manager = getattr(pool, "_executor_manager_thread", None)
         pool.shutdown(wait=False, cancel_futures=True)
+        # SIGTERM only: no is_alive()/join() from this thread. The manager thread reaps its
+        # workers itself, and two threads in waitpid() on one child can leave one blocked
+        # for good — the manager, which the interpreter's exit hook then joins forever.
         for p in procs:
-            if p.is_alive():
-                p.terminate()
-        for p in procs:
-            p.join(timeout=5)
+            p.terminate()
+        if manager is not None:
+            # Left running, the manager also races that exit hook, which writes to the
+            # pipe it closes (CPython 3.11: "OSError: Bad file descriptor" at exit).
+            manager.join(timeout=5)
+        else:
+            for p in procs:
+                p.join(timeout=5)
 
     def close(self) -> None:
         pool, self._pool = self._pool, None
