@@ -75,9 +75,8 @@ def catchable(b, logs, t, at, ms):
     """Throws with a true-path margin >= 0 from the logged arm ``logs["q"]`` at ``at`` s, or
     from the standard pose held until then (``logs`` None)."""
     k = int(np.argmin(np.abs(t - at)))
-    q = logs["q"][k] if logs is not None else None
-    return sum(best_margin(b.p0[i], b.v[i], t[k], q[i] if q is not None else b.q0[i], ms) >= 0
-               for i in range(len(b.p0)))
+    q = b.q0 if logs is None else logs["q"][k]
+    return sum(best_margin(b.p0[i], b.v[i], t[k], q[i], ms) >= 0 for i in range(len(b.p0)))
 
 
 def main() -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import time
 
 import pytest
@@ -26,13 +27,13 @@ def test_kill_mid_work_leaves_no_worker_and_no_pool_thread():
         seen.update(procs=list(ex._processes.values()), manager=ex._executor_manager_thread)
         raise Stop
 
-    t0 = time.monotonic()
     with pytest.raises(Stop):
         pool.map_unordered(time.sleep, [0.0, 60.0, 60.0], on_result)
-    assert time.monotonic() - t0 < 50  # did not wait for the 60 s tasks
     assert pool._pool is None
     assert len(seen["procs"]) == 2
     assert not any(p.is_alive() for p in seen["procs"])
+    # killed mid-task (SIGTERM), not left to finish its 60 s sleep and exit on its own
+    assert [p.exitcode for p in seen["procs"]] == [-signal.SIGTERM] * 2
     assert not seen["manager"].is_alive()
     pool.kill()  # a second kill (the CLI's finally blocks) is a no-op
     pool.close()
