@@ -8,15 +8,23 @@ same draws. This script runs the study's cells restricted to their delay-feasibl
     PYTHONPATH=src python3 benchmarks/interception_crn.py --strategies uncertain,time-aware \\
         --estimator kf-q0 --seeds 0,1,2,3 --noise 0.01,0.025
 
-Its counts are those of the study's cells (same seeds, same trials). Not a test: it
-prints, it asserts nothing.
+Its counts are those of the study's cells (same seeds, same trials). Beside the total it
+prints the mean per seed with a 95 % confidence interval over the seeds (Student t), and
+for every strategy after the first the paired difference from the first (same draws, so
+its interval is much narrower than either count's): one seed's count varies by several
+catches from seed to seed (120 Hz, sigma = 0.025: sd 4.7 over 16 seeds), so a change worth
+one or two catches needs the paired interval over many seeds. ``--jobs 2`` runs seeds in
+parallel processes. Not a test: it prints, it asserts nothing.
 """
 
 from __future__ import annotations
 
 import argparse
+from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 
 import numpy as np
+from scipy import stats
 
 from ballcatch.sim import simulate_batch
 from ballcatch.study.conditions import STUDY_ARM, grid_throws, limit_arm, pose_q, sim_config
@@ -57,6 +65,21 @@ def caught(strategy: str, estimator: str, rate: float, noise: float, drag: str,
     return int(np.sum(res.caught)), len(batch)
 
 
+def interval(x: np.ndarray) -> str:
+    """Mean ± the half-width of its 95 % Student-t interval over the seeds."""
+    if x.size < 2:
+        return f"{x.mean():.1f}"
+    half = stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)
+    return f"{x.mean():.1f} ± {half:.1f}"
+
+
+def seed_counts(pool, strategy: str, a, rate: float, noise: float) -> tuple[np.ndarray, int]:
+    """Caught per seed ``(seeds,)`` and the delay-feasible count of one seed."""
+    run = partial(caught, strategy, a.estimator, rate, noise, a.drag)
+    counts = list(pool.map(run, [int(s) for s in a.seeds.split(",")]))
+    return np.array([c for c, _ in counts]), counts[0][1]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--strategies", default="uncertain,time-aware")
@@ -65,16 +88,25 @@ def main() -> None:
     ap.add_argument("--noise", default="0.01,0.025")
     ap.add_argument("--drag", default="none")
     ap.add_argument("--seeds", default="0,1,2,3")
+    ap.add_argument("--jobs", type=int, default=1, help="processes (seeds run in parallel)")
     a = ap.parse_args()
-    for rate in (float(r) for r in a.rates.split(",")):
-        for noise in (float(n) for n in a.noise.split(",")):
-            for s in a.strategies.split(","):
-                counts = [caught(s, a.estimator, rate, noise, a.drag, int(seed))
-                          for seed in a.seeds.split(",")]
-                c, f = sum(x for x, _ in counts), sum(y for _, y in counts)
-                per = ", ".join(str(x) for x, _ in counts)
-                print(f"{rate:g} Hz sigma={noise:g} {s}/{a.estimator}: {c}/{f} "
-                      f"({100 * c / f:.1f} %) per seed {per}", flush=True)
+    if a.jobs < 1:
+        ap.error(f"--jobs must be >= 1, got {a.jobs}")
+    with ProcessPoolExecutor(max_workers=a.jobs) as pool:
+        for rate in (float(r) for r in a.rates.split(",")):
+            for noise in (float(n) for n in a.noise.split(",")):
+                first = None
+                for s in a.strategies.split(","):
+                    c, f = seed_counts(pool, s, a, rate, noise)
+                    per = ", ".join(str(x) for x in c)
+                    line = (f"{rate:g} Hz sigma={noise:g} {s}/{a.estimator}: {c.sum()}/"
+                            f"{f * c.size} ({100 * c.sum() / (f * c.size):.1f} %) per seed "
+                            f"{per}; mean {interval(c)} of {f}")
+                    if first is None:
+                        first = c
+                    else:
+                        line += f"; paired difference {interval(c - first)}"
+                    print(line, flush=True)
 
 
 if __name__ == "__main__":

@@ -5,9 +5,14 @@ import pytest
 
 from ballcatch.estimation import make_estimator
 from ballcatch.estimation.batch_drag import BatchDragFit
-from ballcatch.estimation.clock import capture_offsets, capture_times, capture_times_1d
+from ballcatch.estimation.clock import (
+    capture_offsets,
+    capture_times,
+    capture_times_1d,
+    nan_quantile_rows,
+)
 from ballcatch.estimation.flights import fit_flight
-from ballcatch.throws.drag import BALLS
+from ballcatch.throws.drag import BALLS, rk4_step
 from ballcatch.throws.hand import HandThrow
 
 KT = BALLS["tennis"].k
@@ -144,3 +149,55 @@ def test_fit_flight_capture_times_help_a_per_frame_filter():
             pred = fit_flight(t, p, "kf", until=t[0] + 0.25, capture=flag)
             out.append(np.linalg.norm(pred.positions(np.array([1.7e9 + 0.7]))[0] - truth))
     assert np.median(cap) < 0.7 * np.median(raw)
+
+
+def _fine_positions(x, tau, steps=2000):
+    """Positions ``(S, W, 3)`` at ``tau`` from the state ``x`` ``(S, 7)`` at tau = 0: plain
+    RK4 of the dragged ball with ``steps`` steps to every sample (no sensitivities)."""
+    p = np.repeat(x[:, None, :3], tau.shape[1], axis=1)
+    v = np.repeat(x[:, None, 3:6], tau.shape[1], axis=1)
+    k = np.exp(x[:, 6])[:, None]
+    h = np.nan_to_num(tau) / steps
+    for _ in range(steps):
+        p, v = rk4_step(p, v, h, k)
+    return p
+
+
+def test_residuals_match_a_fine_integration_with_their_jacobian():
+    """The node + Hermite integration against fine RK4 to every sample, and its Jacobian
+    against central differences of that integration; samples before and after tau = 0
+    (the clock model can put a capture instant after the newest stamp) and holes."""
+    rng = np.random.default_rng(3)
+    s_n, w = 3, 90
+    tau = -np.arange(w)[::-1] / 200.0 + rng.normal(0, 5e-4, (s_n, w))
+    tau[:, -1] = 0.0
+    tau[1, -4:] = [0.002, 0.005, 0.009, 0.0126]
+    tau[0, :30] = np.nan
+    tau[2, 40:45] = np.nan
+    fin = np.isfinite(tau)
+    x = np.zeros((s_n, 7))
+    x[:, :3] = rng.normal(0, 1, (s_n, 3))
+    x[:, 3:6] = [[0.5, -6.0, 3.0], [-1.0, -8.0, 4.0], [0.0, -4.0, 1.0]]
+    x[:, 6] = np.log(KT * np.array([1.0, 2.0, 0.5]))
+    pos, jac = BatchDragFit()._residuals(x, tau, fin)
+    ref = _fine_positions(x, tau)
+    np.testing.assert_allclose(np.where(fin[..., None], pos - ref, 0.0), 0.0, atol=1e-7)
+    for col in range(3, 7):  # d p / d v0 (3 columns) and d p / d log k
+        dx = np.zeros(7)
+        dx[col] = 1e-4
+        num = (_fine_positions(x + dx, tau, 400) - _fine_positions(x - dx, tau, 400)) / 2e-4
+        np.testing.assert_allclose(np.where(fin[..., None], jac[..., col] - num, 0.0), 0.0,
+                                   atol=1e-6)
+    np.testing.assert_array_equal(jac[..., :3], np.broadcast_to(np.eye(3), jac[..., :3].shape))
+
+
+def test_row_quantiles_equal_numpys():
+    rng = np.random.default_rng(4)
+    for _ in range(300):
+        x = rng.normal(size=(4, int(rng.integers(1, 30)))) * 10.0 ** rng.uniform(-6, 3)
+        x[rng.random(x.shape) < rng.uniform(0, 0.9)] = np.nan
+        x[0, :] = np.nan  # an all-NaN row gives NaN
+        for q in (0.1, 0.5, 0.75):
+            with np.errstate(all="ignore"), pytest.warns(RuntimeWarning):
+                ref = np.nanmedian(x, axis=1) if q == 0.5 else np.nanquantile(x, q, axis=1)
+            np.testing.assert_array_equal(nan_quantile_rows(x, q), ref)

@@ -28,15 +28,17 @@ range of real balls in issue 13 (the tennis preset to ~2.4 x). Overridable
 (``k=``, ``k_log_std=``); it regularises k on short windows, where k alone is
 poorly identified (±15–40 % from 0.2 s of samples).
 
-Integration: backwards from the newest stamp to each sample, one RK4 step per
-interval (substeps <= ``max_step``), with the sensitivities ∂p/∂(v, k) of
-:func:`~ballcatch.estimation.drag_dynamics.rk4_sensitivity_step`. The
+Integration: from the newest stamp over equal RK4 steps of at most ``max_step`` (backwards,
+and forwards for a capture instant the clock model puts after it), with the
+sensitivities ∂p/∂(v, k) of
+:func:`~ballcatch.estimation.drag_dynamics.rk4_sensitivity_step`, and cubic Hermite
+interpolation of p and ∂p/∂(v, k) at the samples (error ~1e-8 m). The
 covariance of (p, v, k) is the inverse Gauss–Newton information (with the
 prior). Prediction: as :class:`~ballcatch.estimation.drag.DragFilter` (the
 quadratic fitted over the future path's window; frame-invariant), from this
 state and covariance.
 
-Cost per frame: ``iterations`` x (samples in the window) RK4 steps with
+Cost per frame: ``iterations`` x (window span / ``max_step``) RK4 steps with
 sensitivities, plus the clock fit and one drag-filter prediction
 (docs/estimation.md). ``every`` = m refits a trial only at every m-th sample
 (in between its state is propagated to the new stamp, the sample is stored
@@ -48,7 +50,7 @@ from __future__ import annotations
 import numpy as np
 
 from ballcatch.estimation.base import SampleCounters
-from ballcatch.estimation.clock import capture_offsets
+from ballcatch.estimation.clock import capture_offsets, nan_quantile_rows
 from ballcatch.estimation.drag import DragFilter
 from ballcatch.estimation.drag_dynamics import DragPrediction, rk4_sensitivity_step
 from ballcatch.estimation.kalman import SIGMA_FLOOR
@@ -249,30 +251,62 @@ class BatchDragFit(SampleCounters):
 
     def _residuals(self, x: np.ndarray, tau: np.ndarray, fin: np.ndarray):
         """Model positions ``(S, W, 3)`` at ``tau`` and their Jacobian ``(S, W, 3, 7)`` w.r.t.
-        (p, v, log k) at tau = 0, integrating backwards (newest sample first)."""
+        (p, v, log k) at tau = 0.
+
+        RK4 with sensitivities from the newest sample over equal steps of at most
+        ``max_step`` (backwards, and forwards for the samples whose capture time the clock
+        model puts after tau = 0), then cubic Hermite interpolation between those nodes at
+        every sample (p with its derivative v, d p / d(v0, k) with d v / d(v0, k)): error
+        O(h⁴), ~1e-8 m at 1/60 s steps for a tennis ball, at a cost set by the window's
+        span instead of its sample count."""
         s_n, w_len = tau.shape
-        p, v = x[:, :3].copy(), x[:, 3:6].copy()
         k = np.exp(x[:, 6])
+        t = np.where(fin, tau, 0.0)
+        pos, sens = self._along(x, k, np.maximum(-t, 0.0), -1.0)
+        if np.any(t > 0):
+            f_pos, f_sens = self._along(x, k, np.maximum(t, 0.0), 1.0)
+            later = (t > 0)[..., None]
+            pos, sens = np.where(later, f_pos, pos), np.where(later[..., None], f_sens, sens)
+        jac = np.zeros((s_n, w_len, 3, 7))
+        jac[:, :, :, :3] = np.eye(3)
+        jac[:, :, :, 3:6] = sens[..., :3]
+        jac[:, :, :, 6] = sens[..., 3] * k[:, None, None]
+        return pos, jac
+
+    def _along(self, x: np.ndarray, k: np.ndarray, d: np.ndarray, sign: float):
+        """Positions ``(S, W, 3)`` and d p / d(v0, k) ``(S, W, 3, 4)`` at ``d`` ``(S, W)`` s
+        (>= 0) from tau = 0 in direction ``sign`` (-1 backwards, +1 forwards)."""
+        s_n = x.shape[0]
+        span = d.max(axis=1) if d.shape[1] else np.zeros(s_n)
+        n_steps = np.maximum(np.ceil(span / self.max_step - 1e-9).astype(np.int64), 1)
+        h = span / n_steps  # (S,) s per step
+        p, v = x[:, :3].copy(), x[:, 3:6].copy()
         sp = np.zeros((s_n, 3, 4))
         sv = np.zeros((s_n, 3, 4))
         sv[:, :, :3] = np.eye(3)
-        now = np.zeros(s_n)
-        pos = np.zeros((s_n, w_len, 3))
-        jac = np.zeros((s_n, w_len, 3, 7))
-        jac[:, :, :, :3] = np.eye(3)
-        for j in range(w_len - 1, -1, -1):
-            target = np.where(fin[:, j], tau[:, j], now)
-            span = target - now
-            n_sub = np.ceil(np.abs(span) / self.max_step - 1e-9).astype(np.int64)
-            h = span / np.maximum(n_sub, 1)
-            for i in range(int(n_sub.max()) if n_sub.size else 0):
-                hi = np.where(i < n_sub, h, 0.0)
-                p, v, sp, sv = rk4_sensitivity_step(p, v, sp, sv, hi, k, self.g, True)
-            now = target
-            pos[:, j] = p
-            jac[:, j, :, 3:6] = sp[:, :, :3]
-            jac[:, j, :, 6] = sp[:, :, 3] * k[:, None]
-        return pos, jac
+        m_n = int(n_steps.max()) if s_n else 0
+        node_p, node_v = np.empty((m_n + 1, s_n, 3)), np.empty((m_n + 1, s_n, 3))
+        node_sp, node_sv = np.empty((m_n + 1, s_n, 3, 4)), np.empty((m_n + 1, s_n, 3, 4))
+        node_p[0], node_v[0], node_sp[0], node_sv[0] = p, v, sp, sv
+        for i in range(m_n):
+            hi = np.where(i < n_steps, sign * h, 0.0)
+            p, v, sp, sv = rk4_sensitivity_step(p, v, sp, sv, hi, k, self.g, True)
+            node_p[i + 1], node_v[i + 1], node_sp[i + 1], node_sv[i + 1] = p, v, sp, sv
+        u = d / np.where(h > 0, h, 1.0)[:, None]
+        a = np.clip(np.floor(u).astype(np.int64), 0, (n_steps - 1)[:, None])  # (S, W)
+        s = np.clip(u - a, 0.0, 1.0)
+        rows = np.arange(s_n)[:, None]
+        s2, s3 = s * s, s * s * s
+        dt = sign * h[:, None]  # d t / d s along a segment
+        h00, h10 = 2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s) * dt
+        h01, h11 = -2 * s3 + 3 * s2, (s3 - s2) * dt
+        b = a + 1
+        pos = (h00[..., None] * node_p[a, rows] + h10[..., None] * node_v[a, rows]
+               + h01[..., None] * node_p[b, rows] + h11[..., None] * node_v[b, rows])
+        c00, c10, c01, c11 = (c[..., None, None] for c in (h00, h10, h01, h11))
+        sens = (c00 * node_sp[a, rows] + c10 * node_sv[a, rows]
+                + c01 * node_sp[b, rows] + c11 * node_sv[b, rows])
+        return pos, sens
 
     def _normalise(self, r: np.ndarray, kept: np.ndarray, fin: np.ndarray):
         """z² ``(S, W)`` and the noise variance ``(S,)`` m² (given, or robust from the later
@@ -283,8 +317,7 @@ class BatchDragFit(SampleCounters):
         else:
             rank = np.cumsum(kept, axis=1)
             late = kept & (rank > 0.5 * kept.sum(axis=1, keepdims=True))
-            with np.errstate(all="ignore"):
-                med = np.nanmedian(np.where(late, d2, np.nan), axis=1)
+            med = nan_quantile_rows(np.where(late, d2, np.nan), 0.5)
             # residuals of a 7-parameter fit are smaller than the noise: E|r|² = σ²(3n − 7)/n
             n_k = np.maximum(kept.sum(axis=1), 3)
             dof = (3.0 * n_k) / np.maximum(3.0 * n_k - 7.0, 1.0)
