@@ -12,7 +12,7 @@ Its counts are those of the study's cells (same seeds, same trials). Beside the 
 prints the mean per seed with a 95 % confidence interval over the seeds (Student t), and
 for every strategy after the first the paired difference from the first (same draws, so
 its interval is much narrower than either count's): one seed's count varies by several
-catches from seed to seed (120 Hz, sigma = 0.025: sd 4.7 over 16 seeds), so a change worth
+catches from seed to seed (120 Hz, sigma = 0.025: sd 4.8 over 16 seeds), so a change worth
 one or two catches needs the paired interval over many seeds. ``--jobs 2`` runs seeds in
 parallel processes. Not a test: it prints, it asserts nothing.
 """
