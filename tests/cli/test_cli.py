@@ -64,6 +64,7 @@ def test_simulate_json_and_plot(capsys, tmp_path):
     (["simulate", "--throw", "-3", "40", "90"], "speed"),
     (["simulate", "--plot", "/nonexistent-dir/x.png"], "does not exist"),
     (["throws", "--y-range", "1", "-1"], "LO < HI"),
+    (["throws", "--y-range", "0", "1e300"], "within ±100 m"),  # overflowed to inf m/s
     (["robot", "--bogus"], "unrecognized"),
 ])
 def test_bad_input_is_one_line_exit_2(argv, needle):

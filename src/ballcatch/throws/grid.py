@@ -16,6 +16,9 @@ from ballcatch.throws.projectile import (
 #: The two y ranges (m) of the study's landing grid.
 GRID_Y_RANGES: dict[str, tuple[float, float]] = {"centred": (-1.0, 1.0), "shifted": (-0.7, 1.3)}
 DEFAULT_START = (0.0, 4.0, 0.0)
+#: Largest |landing y| (m) a grid may ask for: 100 m in the 1 s flight is ~100 m/s already;
+#: far beyond, the release speeds overflow (inf km/s in the ranges, null in JSON).
+MAX_LANDING_Y = 100.0
 
 
 def _frozen(a) -> np.ndarray:
@@ -102,6 +105,9 @@ def landing_grid(
     lo, hi = map(float, y_range)
     if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
         raise ValueError(f"y range must be two finite numbers LO < HI, got {y_range!r}")
+    if max(abs(lo), abs(hi)) > MAX_LANDING_Y:
+        raise ValueError(f"y range must lie within ±{MAX_LANDING_Y:g} m of the robot, got "
+                         f"{lo:g} {hi:g}")
     if nx < 1 or ny < 1:
         raise ValueError("grid sizes must be positive")
     xs = np.linspace(x_range[0], x_range[1], nx)
