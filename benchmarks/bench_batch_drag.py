@@ -4,9 +4,10 @@
 
 The batch fit integrates its window (p, v and the sensitivities to v0 and k) from the
 newest sample back to every sample, every Gauss–Newton step of every frame. Since
-2026-12-18 it steps over equal intervals of at most ``max_step`` (1/60 s) and interpolates
-the samples by cubic Hermite (``BatchDragFit._residuals``); before, it took one RK4 step
-per sample interval (``PerSample`` below, kept here as the reference). Both run side by
+2026-12-18 it steps over equal intervals of at most ``max_step`` (now 1/30 s) and
+interpolates the samples by cubic Hermite (``BatchDragFit._residuals``); before, it took one
+RK4 step per sample interval, substeps of at most 1/60 s (``PerSample`` below, kept here as
+the reference, with that step). Both run side by
 side on the same measured stream (a tennis-ball throw, 1.5 mm noise, stamps jittered by
 0.4 ms), for one trial and for a batch: median time of ``update`` + ``prediction`` per
 frame, the ratio, and the largest difference of the predicted positions (m). Not a test.
@@ -27,7 +28,10 @@ from ballcatch.throws.drag import drag_trajectory
 
 class PerSample(BatchDragFit):
     """The fit with the previous integration: one RK4 step (with substeps of at most
-    ``max_step``) per sample interval, newest sample first."""
+    ``max_step``, then 1/60 s) per sample interval, newest sample first."""
+
+    def __init__(self, **params):
+        super().__init__(**{"max_step": 1.0 / 60.0, **params})
 
     def _residuals(self, x, tau, fin):
         s_n, w_len = tau.shape

@@ -32,7 +32,7 @@ Integration: from the newest stamp over equal RK4 steps of at most ``max_step`` 
 and forwards for a capture instant the clock model puts after it), with the
 sensitivities ∂p/∂(v, k) of
 :func:`~ballcatch.estimation.drag_dynamics.rk4_sensitivity_step`, and cubic Hermite
-interpolation of p and ∂p/∂(v, k) at the samples (error ~1e-8 m). The
+interpolation of p and ∂p/∂(v, k) at the samples (error < 1e-8 m at 1/30 s). The
 covariance of (p, v, k) is the inverse Gauss–Newton information (with the
 prior). Prediction: as :class:`~ballcatch.estimation.drag.DragFilter` (the
 quadratic fitted over the future path's window; frame-invariant), from this
@@ -68,7 +68,7 @@ HUBER = 3.0
 TRIM_SPAN = 0.12
 TRIM_Z2 = 25.0
 TRIM_MARGIN = 0.02
-MAX_STEP = 1.0 / 60.0
+MAX_STEP = 1.0 / 30.0
 CHI2_3_MEDIAN = 2.366
 #: Extra Gauss–Newton steps of a trial's first fit.
 START_ITERATIONS = 2
@@ -257,7 +257,7 @@ class BatchDragFit(SampleCounters):
         ``max_step`` (backwards, and forwards for the samples whose capture time the clock
         model puts after tau = 0), then cubic Hermite interpolation between those nodes at
         every sample (p with its derivative v, d p / d(v0, k) with d v / d(v0, k)): error
-        O(h⁴), ~1e-8 m at 1/60 s steps for a tennis ball, at a cost set by the window's
+        O(h⁴), < 1e-8 m at 1/30 s steps for a tennis ball, at a cost set by the window's
         span instead of its sample count."""
         s_n, w_len = tau.shape
         k = np.exp(x[:, 6])
