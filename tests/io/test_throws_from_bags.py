@@ -99,6 +99,19 @@ def test_order_and_nan_do_not_change_the_answer():
     assert set(perm[seg.outliers].tolist()) == set(ref.outliers.tolist()) | {30}
 
 
+def test_a_corrupted_huge_coordinate_is_an_outlier_without_overflow():
+    """A bag value of 1e200 m (a flipped exponent) would overflow the squared distances."""
+    t, p, _ = synthetic_stream(np.random.default_rng(11))
+    ref = segment_stream(t, p)
+    p2 = p.copy()
+    p2[30, 0] = 1e200
+    with np.errstate(all="raise"):
+        seg = segment_stream(t, p2)
+    assert 30 in seg.outliers.tolist()
+    for s, r in zip(seg.segments, ref.segments, strict=True):
+        assert set(s.indices.tolist()) == set(r.indices.tolist()) - {30}
+
+
 def test_a_gap_longer_than_max_gap_splits_one_parabola_into_two():
     t = np.concatenate((np.arange(10), 10 + 12 + np.arange(10))) / 30.0  # 0.4 s gap
     p = flight(t, [0.0, 0.0, 2.0], [0.0, -3.0, 4.0])

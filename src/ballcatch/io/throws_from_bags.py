@@ -137,6 +137,10 @@ class Segmentation:
         return tuple(s for s in self.segments if s.kind is SegmentKind.OTHER)
 
 
+#: Largest |coordinate| (m) a sample may have: beyond it the sample is an outlier.
+MAX_COORD_M = 1e9
+
+
 def _design(dt: np.ndarray) -> np.ndarray:
     return np.stack((np.ones_like(dt), dt, 0.5 * dt**2), axis=-1)
 
@@ -267,15 +271,17 @@ def segment_stream(t: np.ndarray, positions: np.ndarray,
                    params: SegmentationParams | None = None) -> Segmentation:
     """Segments of a ball-point stream: ``t`` ``(N,)`` s, ``positions`` ``(N, 3)`` m (any frame).
 
-    Samples need not be sorted; non-finite samples are outliers. Indices in the
-    result refer to the input arrays.
+    Samples need not be sorted; non-finite samples, and samples with a coordinate beyond
+    :data:`MAX_COORD_M` (a corrupted value: no tracking frame is that large, and its square
+    would overflow), are outliers. Indices in the result refer to the input arrays.
     """
     params = params or SegmentationParams()
     t = np.asarray(t, dtype=float)
     positions = np.asarray(positions, dtype=float)
     if t.ndim != 1 or positions.shape != (t.shape[0], 3):
         raise ValueError(f"need t (N,) and positions (N, 3), got {t.shape} and {positions.shape}")
-    finite = np.isfinite(t) & np.all(np.isfinite(positions), axis=1)
+    with np.errstate(invalid="ignore"):
+        finite = np.isfinite(t) & np.all(np.abs(positions) <= MAX_COORD_M, axis=1)
     order = np.flatnonzero(finite)[np.argsort(t[finite], kind="stable")]
     # no segment spans a gap above max_gap_s: the pieces between such gaps are independent
     pieces = np.split(order, np.flatnonzero(np.diff(t[order]) > params.max_gap_s) + 1)
