@@ -13,7 +13,6 @@ from ballcatch.cli.common import (
     writable_output,
 )
 from ballcatch.throws import GRID_Y_RANGES, landing_grid
-from ballcatch.throws.grid import MAX_LANDING_Y
 
 
 def register(sub) -> None:
@@ -135,11 +134,10 @@ def run_import(args) -> int:
 
 def run(args) -> int:
     lo, hi = args.y_range
-    if not lo < hi:
-        raise UsageError(f"--y-range needs LO < HI, got {lo:g} {hi:g}")
-    if max(abs(lo), abs(hi)) > MAX_LANDING_Y:
-        raise UsageError(f"--y-range must lie within ±{MAX_LANDING_Y:g} m, got {lo:g} {hi:g}")
-    ts = landing_grid((lo, hi))
+    try:  # the grid owns the rule (LO < HI, within MAX_LANDING_Y)
+        ts = landing_grid((lo, hi))
+    except ValueError as exc:
+        raise UsageError(f"--y-range: {exc}") from None
     r = ts.ranges()
     r["y_range_m"] = [lo, hi]
     r["x_range_m"] = list(ts.meta["x_range"])

@@ -181,11 +181,10 @@ def nan_quantile_rows(x: np.ndarray, q: float) -> np.ndarray:
     a = np.take_along_axis(srt, lo[:, None], axis=1)[:, 0]
     b = np.take_along_axis(srt, hi[:, None], axis=1)[:, 0]
     t = pos - lo
-    diff = b - a
     if q == 0.5:  # as np.nanmedian: the mean of the two middle values
         out = np.where(t > 0, (a + b) / 2.0, a)
-    else:
-        out = np.where(t >= 0.5, b - diff * (1.0 - t), a + diff * t)
+    else:  # NumPy's lerp, from the nearer end
+        out = np.where(t >= 0.5, b - (b - a) * (1.0 - t), a + (b - a) * t)
     return np.where(n > 0, out, np.nan)
 
 
