@@ -40,13 +40,12 @@ from ballcatch.sim import simulate_batch
 from ballcatch.sim.config import TrialBatch
 from ballcatch.strategies import STRATEGIES, Status, UncertainInterception
 from ballcatch.study.conditions import limit_arm
-from ballcatch.throws.projectile import G
+from ballcatch.throws.projectile import G, position
 
 #: The first-stage choices: full speed on every joint, each way (joint offsets in units of
 #: the speed limit times the horizon).
 DIRECTIONS = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))  # (8, 3)
 TIGHT = 0.2  # s: starting slack under which a throw gets rollouts
-GRAVITY = np.array([0.0, 0.0, -0.5 * G])  # m/s² / 2, world z up
 
 
 class ForcedStart(UncertainInterception):
@@ -71,11 +70,6 @@ class ForcedStart(UncertainInterception):
         return tg
 
 
-def true_ball(p0: np.ndarray, v: np.ndarray, t: float) -> np.ndarray:
-    """Drag-free ball centres ``(N, 3)`` m at ``t`` s from release states ``(N, 3)``."""
-    return p0 + v * t + GRAVITY * t * t
-
-
 def posterior_draws(batch: TrialBatch, tk: np.ndarray, futures: int,
                     rng: np.random.Generator) -> np.ndarray:
     """``(N, futures, 2, 3)``: release position (m) and velocity (m/s) drawn from the flat-prior
@@ -83,9 +77,9 @@ def posterior_draws(batch: TrialBatch, tk: np.ndarray, futures: int,
     sigma), antithetic."""
     a = np.stack([np.ones_like(tk), tk], axis=1)
     inv = np.linalg.inv(a.T @ a)
-    meas = np.stack([measure(true_ball(batch.p0, batch.v, t), batch.seed, k, batch.noise)[0]
+    meas = np.stack([measure(position(batch.p0, batch.v, t), batch.seed, k, batch.noise)[0]
                      for k, t in enumerate(tk)])  # (K, N, 3)
-    meas[..., 2] -= GRAVITY[2] * tk[:, None] ** 2
+    meas[..., 2] += 0.5 * G * tk[:, None] ** 2
     coef = np.einsum("ij,jk,kna->nia", inv, a.T, meas)  # (N, 2, 3)
     z = rng.standard_normal((len(batch), futures // 2, 2, 3))
     z = np.concatenate([z, -z], axis=1)
@@ -100,7 +94,7 @@ def past_then_future(batch: TrialBatch, idx: np.ndarray, k_d: int, seed: np.ndar
 
     def hook(k, t, truth):
         if k <= k_d:
-            return measure(true_ball(p0, v, t), s, k, sig)
+            return measure(position(p0, v, t), s, k, sig)
         return measure(truth, seed, k, sig)
     return hook
 
@@ -116,9 +110,7 @@ def rollout_values(cfg, batch: TrialBatch, pick: np.ndarray, draws: np.ndarray, 
     seed = (batch.seed[ii] ^ np.uint64(0x9E3779B97F4A7C15)) + mm.astype(np.uint64)
     vb = TrialBatch(p0=draws[ii, mm, 0], v=draws[ii, mm, 1], q0=batch.q0[ii],
                     max_speed=batch.max_speed[ii], noise=batch.noise[ii], seed=seed)
-    offset = np.zeros((len(ii), 3))
-    for a in range(1, n_a):
-        offset[aa == a] = offsets[a - 1][ii[aa == a]]
+    offset = np.concatenate([np.zeros_like(offsets[:1]), offsets])[aa, ii]  # own choice: 0
     ForcedStart.plan = dict(offset=offset, use=aa > 0, t0=t_d, t1=t_d + horizon)
     res = simulate_batch(cfg, vb, measurements=past_then_future(batch, ii, k_d, seed))
     ForcedStart.plan = None

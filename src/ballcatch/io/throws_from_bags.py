@@ -280,8 +280,7 @@ def segment_stream(t: np.ndarray, positions: np.ndarray,
     positions = np.asarray(positions, dtype=float)
     if t.ndim != 1 or positions.shape != (t.shape[0], 3):
         raise ValueError(f"need t (N,) and positions (N, 3), got {t.shape} and {positions.shape}")
-    with np.errstate(invalid="ignore"):
-        finite = np.isfinite(t) & np.all(np.abs(positions) <= MAX_COORD_M, axis=1)
+    finite = np.isfinite(t) & np.all(np.abs(positions) <= MAX_COORD_M, axis=1)  # NaN: False
     order = np.flatnonzero(finite)[np.argsort(t[finite], kind="stable")]
     # no segment spans a gap above max_gap_s: the pieces between such gaps are independent
     pieces = np.split(order, np.flatnonzero(np.diff(t[order]) > params.max_gap_s) + 1)
