@@ -73,6 +73,29 @@ def interval(x: np.ndarray) -> str:
     return f"{x.mean():.1f} ± {half:.1f}"
 
 
+def count_line(label: str, c: np.ndarray, f: int) -> str:
+    """One printed row: caught ``c`` ``(seeds,)`` of ``f`` delay-feasible throws per seed."""
+    return (f"{label}: {c.sum()}/{f * c.size} ({100 * c.sum() / (f * c.size):.1f} %) per seed "
+            f"{', '.join(str(x) for x in c)}; mean {interval(c)} of {f}")
+
+
+def condition_parser(description: str) -> argparse.ArgumentParser:
+    """The options every catch-count script shares: rates, noise levels, seeds, jobs."""
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--rates", default="30,120")
+    ap.add_argument("--noise", default="0.01,0.025")
+    ap.add_argument("--seeds", default="0,1,2,3")
+    ap.add_argument("--jobs", type=int, default=1, help="processes (seeds run in parallel)")
+    return ap
+
+
+def parse_conditions(ap: argparse.ArgumentParser) -> argparse.Namespace:
+    a = ap.parse_args()
+    if a.jobs < 1:
+        ap.error(f"--jobs must be >= 1, got {a.jobs}")
+    return a
+
+
 def seed_counts(pool, strategy: str, a, rate: float, noise: float) -> tuple[np.ndarray, int]:
     """Caught per seed ``(seeds,)`` and the delay-feasible count of one seed."""
     run = partial(caught, strategy, a.estimator, rate, noise, a.drag)
@@ -81,27 +104,18 @@ def seed_counts(pool, strategy: str, a, rate: float, noise: float) -> tuple[np.n
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = condition_parser(__doc__.splitlines()[0])
     ap.add_argument("--strategies", default="uncertain,time-aware")
     ap.add_argument("--estimator", default="kf")
-    ap.add_argument("--rates", default="30,120")
-    ap.add_argument("--noise", default="0.01,0.025")
     ap.add_argument("--drag", default="none")
-    ap.add_argument("--seeds", default="0,1,2,3")
-    ap.add_argument("--jobs", type=int, default=1, help="processes (seeds run in parallel)")
-    a = ap.parse_args()
-    if a.jobs < 1:
-        ap.error(f"--jobs must be >= 1, got {a.jobs}")
+    a = parse_conditions(ap)
     with ProcessPoolExecutor(max_workers=a.jobs) as pool:
         for rate in (float(r) for r in a.rates.split(",")):
             for noise in (float(n) for n in a.noise.split(",")):
                 first = None
                 for s in a.strategies.split(","):
                     c, f = seed_counts(pool, s, a, rate, noise)
-                    per = ", ".join(str(x) for x in c)
-                    line = (f"{rate:g} Hz sigma={noise:g} {s}/{a.estimator}: {c.sum()}/"
-                            f"{f * c.size} ({100 * c.sum() / (f * c.size):.1f} %) per seed "
-                            f"{per}; mean {interval(c)} of {f}")
+                    line = count_line(f"{rate:g} Hz sigma={noise:g} {s}/{a.estimator}", c, f)
                     if first is None:
                         first = c
                     else:

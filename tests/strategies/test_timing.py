@@ -1,5 +1,7 @@
 """The covariance timing test: variances against independent formulas, the gate's arithmetic."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -52,6 +54,14 @@ def test_capture_probability_against_monte_carlo():
     assert capture_probability(np.array(reach), np.array(perp_var)) == pytest.approx(mc, abs=0.005)
     np.testing.assert_array_equal(capture_probability(np.array([0.01, -0.01, 0.0]),
                                                       np.zeros(3)), [1.0, 0.0, 0.0])
+
+
+def test_capture_probability_of_a_vanishing_variance_is_one_without_warning():
+    # A posterior that has collapsed (variance 1e-318 m², subnormal): r²/var overflows.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        p = capture_probability(np.array([0.01, 0.0]), np.array([1e-318, 1e-318]))
+    np.testing.assert_array_equal(p, [1.0, 0.0])
 
 
 def _still_prediction(n, sd):

@@ -117,11 +117,11 @@ def capture_probability(reach: np.ndarray, perp_var: np.ndarray) -> np.ndarray:
     Equals 1 - exp(-reach² / perp_var) (the Rayleigh distribution of |e|).
 
     ``reach`` (m): capture radius plus the correction the arm can still make; <= 0 gives 0.
-    Zero variance gives 1 where reach > 0.
+    Zero variance gives 1 where reach > 0, and so does a subnormal one (no overflow warning).
     """
     reach = np.asarray(reach, dtype=float)
     r2 = np.where(reach > 0, reach * reach, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         p = np.where(perp_var > 0, 1.0 - np.exp(-r2 / np.where(perp_var > 0, perp_var, 1.0)),
                      1.0)
     return np.where(reach > 0, p, 0.0)
