@@ -91,11 +91,12 @@ def main() -> None:
     ap = condition_parser(__doc__.splitlines()[0])
     a = parse_conditions(ap)
     seeds = [int(s) for s in a.seeds.split(",")]
+    levels = [float(n) for n in a.noise.split(",")]
+    if min(levels) <= 0:  # checked before any run, not after the first conditions
+        ap.error("--noise levels must be > 0 (the grid filter is told sigma)")
     with ProcessPoolExecutor(max_workers=a.jobs) as pool:
         for rate in (float(r) for r in a.rates.split(",")):
-            for noise in (float(n) for n in a.noise.split(",")):
-                if noise <= 0:
-                    ap.error("--noise levels must be > 0 (the grid filter is told sigma)")
+            for noise in levels:
                 row = {}
                 for est in ("kf-q0", "kf-q0-grid"):
                     res = list(pool.map(partial(counts, est, rate, noise), seeds))
